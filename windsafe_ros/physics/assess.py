@@ -185,15 +185,21 @@ def rotation_union(beta_f, beta_r, alpha_f, alpha_r):
 
     P = P_f + P_r - Phi_2(-beta_f, -beta_r; rho), rho = alpha_f . alpha_r: Ditlevsen's two bounds coincide for two
     events, so this is exact for the linearisations; beta from the survival 1 - P = Phi_2(beta_f, beta_r; rho)
-    where the union is likely (keeps its digits). NaN where either axle has none.
+    where the union may be likely (P_f + P_r >= 0.5: keeps its digits). Where the less likely axle has below
+    `reliability.PAIR_NEGLIGIBLE` of the other's probability the two are taken as disjoint (P high by less than
+    that fraction). NaN where either axle has none. Each Phi_2 is integrated only where it is used.
     """
     rho = np.clip(np.einsum("...v,...v->...", alpha_f, alpha_r), -1.0, 1.0)
     p_f, p_r = ndtr(-beta_f), ndtr(-beta_r)
-    both, safe = reliability.bivariate_normal_cdf(np.stack([-beta_f, beta_f]), np.stack([-beta_r, beta_r]),
-                                                  np.stack([rho, rho]))  # both fail, both safe
-    p = np.clip(p_f + p_r - both, np.maximum(p_f, p_r), np.minimum(1.0, p_f + p_r))
+    rare = p_f + p_r < 0.5
+    need = rare & (np.minimum(p_f, p_r) >= reliability.PAIR_NEGLIGIBLE * np.maximum(p_f, p_r))
+    both = np.zeros(rho.shape)  # both axles fail
+    both[need] = reliability.bivariate_normal_cdf(-beta_f[need], -beta_r[need], rho[need])
+    beta = np.empty(rho.shape)
     with np.errstate(divide="ignore"):
-        beta = np.where(p < 0.5, -ndtri(p), ndtri(np.clip(safe, 0.0, 1.0)))
+        beta[rare] = -ndtri(np.clip(p_f + p_r - both, np.maximum(p_f, p_r), 1.0)[rare])
+        safe = reliability.bivariate_normal_cdf(beta_f[~rare], beta_r[~rare], rho[~rare])  # both hold
+        beta[~rare] = ndtri(np.clip(safe, 0.0, 1.0))
     beta = np.clip(beta, -reliability.BETA_CAP, np.minimum(beta_f, beta_r))
     return ndtr(-beta), beta
 
@@ -229,14 +235,11 @@ def accident_index(
     cc = res.capped.reshape(cshape)
     cconv = res.converged.reshape(cshape)
     p_rot, b_rot = rotation_union(cb[..., 2], cb[..., 3], ca[..., 2, :], ca[..., 3, :])
-    gov_axle = np.where(cb[..., 3] < cb[..., 2], 3, 2)[..., None]  # ties and NaN: the front axle
+    rear_governs = (cb[..., 3] < cb[..., 2])[..., None, None]  # ties and NaN: the front axle
 
     def modes(arr):
-        """Per-mode view of a per-component array: rotation takes the governing axle's entry."""
-        lead = arr[..., :2] if arr.ndim == len(cshape) else arr[..., :2, :]
-        take = (np.take_along_axis(arr, gov_axle, -1) if arr.ndim == len(cshape)
-                else np.take_along_axis(arr, gov_axle[..., None], -2))
-        return np.concatenate([lead, take], axis=-1 if arr.ndim == len(cshape) else -2)
+        """Per-mode view (..., 3, 5) of a per-component array (..., 4, 5): rotation takes the governing axle's."""
+        return np.concatenate([arr[..., :2, :], np.where(rear_governs, arr[..., 3:, :], arr[..., 2:3, :])], axis=-2)
 
     beta = np.concatenate([cb[..., :2], b_rot[..., None]], axis=-1)
     prob = np.concatenate([res.probability.reshape(cshape)[..., :2], p_rot[..., None]], axis=-1)

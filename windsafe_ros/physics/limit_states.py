@@ -115,8 +115,9 @@ def smooth_min_same_sign(a, b) -> np.ndarray:
 class ComponentTables:
     """Per class and component, the yaw functions and constants of the unified margin form (module docstring).
 
-    cells: (n_class * 4 * n_cell, 12), for each yaw cell the cubic coefficients c3, c2, c1, c0 (in that order,
-    each for k_N, k_Y, k_X) of t in [0, 1] across the cell;
+    cells: (n_class * 4 * n_cell, 24), for each yaw cell the cubic coefficients c3, c2, c1, c0 (in that order,
+    each for k_N, k_Y, k_X and then for their slopes dk/dt) of t in [0, 1] across the cell, so that one Horner
+    pass gives the k and their slopes;
     params: (n_class * 4, 6) columns k_q, n_c, n_e, y_c, x_0, w_mu. Row of a problem = class * 4 + component.
     """
 
@@ -179,8 +180,11 @@ def component_tables(batch: VehicleBatch, eta_limit: float = 1.0) -> ComponentTa
         np.stack([k_q, lr / wb, 0 * one, lr / wb, f_r * lr / wb, one], -1),
         np.stack([k_q, lf / wb, 0 * one, lf / wb, f_r * lf / wb, one], -1),
     ], axis=1).reshape(nc_ * 4, 6)
-    cells_rev = comb[..., ::-1].transpose(0, 1, 2, 4, 3)  # (class, component, cell, poly c3..c0, k)
-    out = ComponentTables(np.ascontiguousarray(cells_rev.reshape(nc_ * 4 * n_cell, 12)), np.ascontiguousarray(params),
+    slope = np.zeros_like(comb)  # dk/dt = c1 + 2 c2 t + 3 c3 t^2, as a cubic with c3 = 0
+    slope[..., :3] = comb[..., 1:] * np.array([1.0, 2.0, 3.0])
+    both = np.concatenate([comb, slope], axis=-2)  # (class, component, cell, k then dk/dt, poly c0..c3)
+    cells_rev = both[..., ::-1].transpose(0, 1, 2, 4, 3)  # (class, component, cell, poly c3..c0, k and dk/dt)
+    out = ComponentTables(np.ascontiguousarray(cells_rev.reshape(nc_ * 4 * n_cell, 24)), np.ascontiguousarray(params),
                           n_cell, float(batch.yaw_grid_deg[1] - batch.yaw_grid_deg[0]))
     cache[key] = out
     return out
@@ -213,23 +217,23 @@ def component_margins_flat(tables: ComponentTables, row: np.ndarray, x: np.ndarr
     q = k_q * v2
     i = np.fmin(yaw, tables.n_cell - 1.0).astype(np.intp)  # NaN -> last cell, and stays NaN through t
     t = (yaw - i)[:, None]
-    c = tables.cells[row * tables.n_cell + i].reshape(-1, 4, 3)  # per row: c3, c2, c1, c0 of k_N, k_Y, k_X
-    c3, c2, c1 = c[:, 0], c[:, 1], c[:, 2]
-    k = ((c3 * t + c2) * t + c1) * t + c[:, 3]  # (n, 3): k_N, k_Y, k_X
+    c = tables.cells[row * tables.n_cell + i].reshape(-1, 4, 6)  # per row: c3, c2, c1, c0 of k_N, k_Y, k_X, slopes
+    if not gradient:
+        c = c[:, :, :3]
+    kk = ((c[:, 0] * t + c[:, 1]) * t + c[:, 2]) * t + c[:, 3]  # (n, 3 or 6): k_N, k_Y, k_X (, dk/dt per step)
     ct = 1.0 / np.sqrt(1.0 + e * e)
-    nn = ct * (n_c + n_e * e) + q * k[:, 0]
-    yy = y_c * e * ct + q * k[:, 1]
-    xx = x_0 + q * k[:, 2]
+    nn = ct * (n_c + n_e * e) + q * kk[:, 0]
+    yy = y_c * e * ct + q * kk[:, 1]
+    xx = x_0 + q * kk[:, 2]
     hyp = np.hypot(yy, xx)
     m = np.where(w_mu > 0.0, mu, 1.0)  # rollover does not use friction (and ignores a NaN there)
     g = m * nn - hyp
     if not gradient:
         return g
-    dk = ((3.0 * c3) * t + 2.0 * c2) * t + c1  # per grid step
     inv_h = 1.0 / np.maximum(hyp, 1e-300)
     ey, ex = yy * inv_h, xx * inv_h  # d hypot / d(Y, X)
-    g_q = m * k[:, 0] - ey * k[:, 1] - ex * k[:, 2]
-    g_psi = (q * (1.0 / (tables.step_deg * _DEG))) * (m * dk[:, 0] - ey * dk[:, 1] - ex * dk[:, 2])  # per rad
+    g_q = m * kk[:, 0] - ey * kk[:, 1] - ex * kk[:, 2]
+    g_psi = (q * (1.0 / (tables.step_deg * _DEG))) * (m * kk[:, 3] - ey * kk[:, 4] - ex * kk[:, 5])  # per rad
     # through (Vx, Vy): q = k_q (Vx^2 + Vy^2), psi = atan2(Vy, Vx)
     kq2 = 2.0 * k_q * g_q
     gp = g_psi / np.maximum(v2, 1e-300)

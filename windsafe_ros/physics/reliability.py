@@ -2,8 +2,9 @@
 
 Every problem is one limit state g(x) over the same ordered basic variables (000 Table 1), each with its own
 means and standard deviations. All problems iterate together in numpy arrays (HL-RF steps with SR1 curvature and a
-merit-function line search, see `form`); gradients are batched forward differences in standard-normal space. A
-problem that converges leaves the active set, so late iterations only carry the slow problems.
+merit-function line search, see `form`), one column per problem; gradients are the limit state's own or batched
+forward differences in standard-normal space. A problem that converges leaves the active set, so late iterations
+only carry the slow problems.
 
 The limit-state callable is ``limit_state(x, idx) -> g``: ``x`` has shape (n, k, n_var) in physical units, ``idx``
 (n,) the problem indices the rows belong to, ``g`` shape (n, k), positive = safe.
@@ -38,24 +39,36 @@ class FormResult:
     n_evaluations: int  # limit-state points evaluated in total (all problems)
 
 
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Column-wise dot products of (k, m) arrays: (m,)."""
+    return np.einsum("km,km->m", a, b)
+
+
+def _truncated_z(u: np.ndarray, cut: np.ndarray) -> np.ndarray:
+    """Standardised value z of a normal truncated below (``cut`` = the probability mass cut away) at standard
+    normal u: z = Phi^-1(cut + (1 - cut) Phi(u)), the upper tail through the survival function so that large u keeps
+    its precision."""
+    q = (1.0 - cut) * ndtr(-np.abs(u))  # the tail on u's side, kept small for precision
+    upper = u > 0.0
+    z = ndtri(np.where(upper, q, cut + q))
+    return np.where(upper, -z, z)
+
+
 def to_physical(u: np.ndarray, mean: np.ndarray, sd: np.ndarray, lower: np.ndarray, *, jacobian: bool = False):
     """Standard normal u -> physical x, normal N(mean, sd) truncated below at ``lower`` (-inf = plain normal).
 
-    Truncated normal through its CDF (000 §2.4: friction truncated to mu > 0): x = F^-1(Phi(u)); the upper
-    tail uses the survival function so that large u keeps its precision. Shapes broadcast; the last axis is
-    the variable axis. With ``jacobian`` also dx/du (same shape; the transform is diagonal): sd for a normal,
-    sd (1 - a) phi(u) / phi(z) for a truncated one (z its standardised value, a the mass cut away).
+    Truncated normal through its CDF (000 §2.4: friction truncated to mu > 0): x = F^-1(Phi(u)) (`_truncated_z`).
+    Shapes broadcast; the last axis is the variable axis. With ``jacobian`` also dx/du (same shape; the transform
+    is diagonal): sd for a normal, sd (1 - a) phi(u) / phi(z) for a truncated one (z its standardised value, a the
+    mass cut away).
     """
     mean, sd, u = np.asarray(mean, dtype=float), np.asarray(sd, dtype=float), np.asarray(u, dtype=float)
     x = mean + sd * u
     dxdu = np.broadcast_to(sd, x.shape).copy() if jacobian else None
     for j in np.flatnonzero(np.isfinite(lower)):
         m, s, uu = (arr[..., j] if arr.ndim else arr for arr in (mean, sd, u))  # no broadcast: a per problem
-        a = ndtr((lower[j] - m) / s)  # probability mass cut away
-        q = (1.0 - a) * ndtr(-np.abs(uu))  # the tail on u's side, kept small for precision
-        upper = uu > 0.0
-        z = ndtri(np.where(upper, q, a + q))
-        z = np.where(upper, -z, z)
+        a = ndtr((lower[j] - m) / s)
+        z = _truncated_z(uu, a)
         x[..., j] = m + s * z
         if jacobian:
             dxdu[..., j] = s * (1.0 - a) * np.exp(0.5 * (z * z - uu * uu))
@@ -78,11 +91,53 @@ def evaluate(limit_state, u, idx, mean, sd, lower, fd_step=FD_STEP):
     return g[:, 0], (g[:, 1:] - g[:, :1]) / fd_step
 
 
-def evaluate_analytic(limit_state, u, idx, mean, sd, lower):
-    """g and its gradient in u-space at u (n, n_var) from a limit state that returns (g, dg/dx) at x (n, n_var)."""
-    x, dxdu = to_physical(u, mean[idx], sd[idx], lower, jacobian=True)
-    g, dgdx = limit_state(x, idx)
-    return g, dgdx * dxdu
+def _evaluator(limit_state, mean, sd, lower, gradient, fd_step):
+    """(u (n_var, m), pid (m,)) -> (g (m,), dg/du (n_var, m)): the limit state and its u-space gradient at points
+    held column-wise (the solver's layout), from the limit state's own gradient or forward differences."""
+    if not gradient:
+        def fd(u, pid):
+            g, grad = evaluate(limit_state, u.T, pid, mean, sd, lower, fd_step)
+            return g, grad.T
+        return fd
+    mean_t, sd_t = np.ascontiguousarray(mean.T), np.ascontiguousarray(sd.T)
+    trunc = np.flatnonzero(np.isfinite(lower))
+    cut = ndtr((lower[trunc, None] - mean_t[trunc]) / sd_t[trunc])  # (n_trunc, n) mass cut away, per problem
+
+    def analytic(u, pid):
+        m, dxdu = np.take(mean_t, pid, axis=1), np.take(sd_t, pid, axis=1)
+        x = m + dxdu * u
+        for k, j in enumerate(trunc):  # the truncated variables (friction), as `to_physical`
+            a = np.take(cut[k], pid)
+            z = _truncated_z(u[j], a)
+            x[j] = m[j] + dxdu[j] * z
+            dxdu[j] *= (1.0 - a) * np.exp(0.5 * (z * z - u[j] * u[j]))
+        g, dgdx = limit_state(x.T, pid)
+        return g, dgdx.T * dxdu
+    return analytic
+
+
+class _Active:
+    """State of the problems still iterating, one column each (problem axis last), dropped by `keep` as they end.
+
+    Column-wise, every numpy operation of a round runs along the problems (long inner loops, no small-axis
+    broadcasting); the float fields are compacted as one array so that dropping problems costs few calls."""
+
+    __slots__ = ("u", "g", "grad", "hess", "d", "d_soc", "c", "merit0", "step", "slope", "m_full", "side",
+                 "pid", "tries", "it", "soc", "still", "moved")
+    _FLOATS = 12  # the first slots: float fields, compacted together
+
+    def keep(self, mask: np.ndarray) -> None:
+        """Drop the columns outside ``mask``: the float fields as rows of one array (one compress), then views."""
+        names = self.__slots__[:self._FLOATS]
+        fields = [getattr(self, name) for name in names]
+        rows = [f.reshape(-1, f.shape[-1]) for f in fields]
+        kept = np.compress(mask, np.concatenate(rows), axis=1)
+        start = 0
+        for name, f, r in zip(names, fields, rows, strict=True):
+            setattr(self, name, kept[start:start + r.shape[0]].reshape(f.shape[:-1] + (-1,)))
+            start += r.shape[0]
+        for name in self.__slots__[self._FLOATS:]:
+            setattr(self, name, np.compress(mask, getattr(self, name), axis=-1))
 
 
 def form(
@@ -97,7 +152,6 @@ def form(
     max_iter: int = 20,
     beta_cap: float = BETA_CAP,
     fd_step: float = FD_STEP,
-    initial: tuple[np.ndarray, np.ndarray] | None = None,
     gradient: bool = False,
 ) -> FormResult:
     """Solve every FORM problem together (000 eq. 8-10): HL-RF steps with step control, all problems at once.
@@ -116,174 +170,154 @@ def form(
     a problem whose iterate sits beyond beta_cap on the side of its mean point is "not reached" (capped,
     beta = +-beta_cap). A problem that is neither after ``max_iter`` keeps its last iterate, ``converged =
     False``; one whose limit state returns a non-finite value stops there with beta = NaN, ``converged = False``.
-    ``initial``: (g, grad) at the mean point u = 0 when the caller has them (problems sharing a mean point).
-    Each problem's result depends on its own inputs only (no state is kept between calls).
+    A rejected step backtracks to the minimum of the merit's quadratic model (within [0.1, 0.5] of the step). With
+    ``gradient=True`` a problem still iterating after SLOW_ITERATIONS steps takes its curvature from differences of
+    the analytic gradient instead of SR1: the few slow problems set the number of rounds, and a round costs about
+    the same whatever it evaluates, so their extra points are nearly free and shorten the tail.
+    Each problem's result depends on its own inputs only (no state is kept between calls); the solver state is
+    held one column per problem (`_Active`).
     """
     mean = np.asarray(mean, dtype=float)
     sd = np.asarray(sd, dtype=float)
     n, n_var = mean.shape
     lower = np.full(n_var, -np.inf) if lower is None else np.asarray(lower, dtype=float)
-    if gradient:
-        trunc = np.flatnonzero(np.isfinite(lower))
-        cut = ndtr((lower[trunc] - mean[:, trunc]) / sd[:, trunc])  # (n, n_trunc) mass cut away, per problem
-
-        def ev(uu, idx):
-            m, s_ = mean[idx], sd[idx]
-            x = m + s_ * uu
-            dxdu = s_.copy()
-            for k, j in enumerate(trunc):  # the truncated variables (friction): as `to_physical`
-                a = cut[idx, k]
-                uj = uu[:, j]
-                q = (1.0 - a) * ndtr(-np.abs(uj))
-                upper = uj > 0.0
-                z = ndtri(np.where(upper, q, a + q))
-                z = np.where(upper, -z, z)
-                x[:, j] = m[:, j] + s_[:, j] * z
-                dxdu[:, j] *= (1.0 - a) * np.exp(0.5 * (z * z - uj * uj))
-            gg, dgdx = limit_state(x, idx)
-            return gg, dgdx * dxdu
-        per_point = 1
-    else:
-        def ev(uu, idx):
-            return evaluate(limit_state, uu, idx, mean, sd, lower, fd_step)
-        per_point = n_var + 1
-
-    u = np.zeros((n, n_var))
-    if initial is None:
-        g, grad = ev(u, np.arange(n))
-        n_evals = n * per_point
-    else:
-        g, grad = (np.array(a, dtype=float) for a in initial)
-        n_evals = 0
-    side = np.where(g >= 0.0, 1.0, -1.0)  # sign of beta: + when the mean point is safe
-    converged = np.zeros(n, bool)
-    capped = np.zeros(n, bool)
-    failed = ~np.isfinite(g + grad.sum(axis=1))  # limit state undefined: flag, never iterate
-    iterations = np.zeros(n, int)
-    hess = np.zeros((n, n_var, n_var))  # SR1 estimate of the Hessian of g; zero = plain HL-RF steps
-    eye = np.eye(n_var)
+    ev = _evaluator(limit_state, mean, sd, lower, gradient, fd_step)
+    per_point = 1 if gradient else n_var + 1
     radius = beta_cap + 1.0
-    d = np.zeros((n, n_var))  # step direction from the base point u
-    merit0 = np.zeros(n)  # merit at the base point
-    c = np.zeros(n)  # merit penalty of the current step
-    step = np.ones(n)  # backtracking factor of the current step
-    tries = np.zeros(n, int)
-    was_still = np.zeros(n, bool)  # |u| moved less than tol_beta at the last accepted step
-    soc = np.zeros(n, bool)  # the current trial is the second-order correction of a rejected full step
-    d_soc = np.zeros((n, n_var))  # its step from the base point
-    n_soc = 0
 
-    def plan(idx: np.ndarray, ua=None, ga=None, gr=None, hs=None, gn=None, un=None) -> np.ndarray:
-        """New step (direction, penalty, base merit) for problems idx from their base points (given, or gathered
-        here; hs None = no curvature yet); returns the problems still live."""
-        if ua is None:
-            ua, ga, gr = u[idx], g[idx], grad[idx]
-            gn = np.sqrt(np.einsum("ij,ij->i", gr, gr))
-            un = np.sqrt(np.einsum("ij,ij->i", ua, ua))
-        flat = gn <= 1e-12 * np.maximum(np.abs(ga), 1e-300)
-        if flat.any():
-            capped[idx[flat]] = True  # no slope at all: the limit state does not depend on the variables here
-            gr = np.where(flat[:, None], eye[0], gr)
-            gn = np.where(flat, 1.0, gn)
-        dd, nu = _sqp_direction(ua, ga, gr, gn, hs, eye)
-        target = ua + dd
-        tn = np.sqrt(np.einsum("ij,ij->i", target, target))
-        d[idx] = target * np.minimum(1.0, radius / np.maximum(tn, 1e-300))[:, None] - ua
-        # exact-penalty merit 1/2 |u|^2 + c |g|, c above the multiplier so that d is a descent direction
-        ci = np.maximum(2.0 * un / gn, 2.0 * np.abs(nu)) + 1.0 / gn
-        c[idx] = ci
-        merit0[idx] = 0.5 * un**2 + ci * np.abs(ga)
-        step[idx], tries[idx], soc[idx] = 1.0, 0, False
-        return idx[~flat]
+    # results, written as each problem ends
+    u_end, grad_end = np.zeros((n_var, n)), np.zeros((n_var, n))
+    converged, capped, failed = np.zeros(n, bool), np.zeros(n, bool), np.zeros(n, bool)
+    iterations = np.zeros(n, int)
 
-    act = plan(np.flatnonzero(~failed))
+    s = _Active()
+    s.pid = np.arange(n)
+    s.u = np.zeros((n_var, n))
+    s.g, s.grad = ev(s.u, s.pid)
+    n_evals = n * per_point
+    side = np.where(s.g >= 0.0, 1.0, -1.0)  # sign of beta: + when the mean point is safe
+    s.side = side
+    s.hess = np.zeros((n_var, n_var, n))  # estimate of the Hessian of g; zero = plain HL-RF steps
+    s.d_soc = np.zeros((n_var, n))  # second-order correction of a rejected full step
+    s.m_full = np.zeros(n)  # merit at that full step (to backtrack from if the correction fails too)
+    s.soc = np.zeros(n, bool)  # the trial is that correction
+    s.still = np.zeros(n, bool)  # |u| moved less than tol_beta at the last accepted step
+    s.it = np.zeros(n, int)  # accepted steps
+    s.moved = np.zeros(n, bool)  # the trial of this round was accepted
+    # the step (d, c, merit0, step, slope, tries) comes from `_plan`
+
+    def finish(done: np.ndarray, conv=None, cap=None) -> None:
+        """Write the results of the columns in ``done`` and drop them."""
+        p = s.pid[done]
+        u_end[:, p], grad_end[:, p], iterations[p] = s.u[:, done], s.grad[:, done], s.it[done]
+        if conv is not None:
+            converged[p], capped[p] = conv[done], cap[done]
+        s.keep(~done)
+
+    with np.errstate(invalid="ignore", divide="ignore"):
+        flat = _plan(s, None, radius, first=True)
+    failed[:] = ~np.isfinite(s.g + s.grad.sum(axis=0))  # limit state undefined: flag, never iterate
+    capped[:] = flat & ~failed
+    if (failed | flat).any():
+        finish(failed | flat)
     # Each round evaluates every active problem once, at its trial point: a new step or a halved one, so that
     # backtracking never costs a separate call of the limit state. Problems leave the active set as they finish.
     for _ in range(8 * max_iter):
-        if act.size == 0:
+        if s.pid.size == 0:
             break
-        trial = u[act] + step[act, None] * d[act]
-        if n_soc:
-            so = soc[act]
-            trial[so] = u[act[so]] + d_soc[act[so]]
-        gt, grt = ev(trial, act)
-        n_evals += act.size * per_point
-        bad = ~np.isfinite(gt + grt.sum(axis=1))
-        merit = 0.5 * np.einsum("ij,ij->i", trial, trial) + c[act] * np.abs(gt)
-        m0 = merit0[act]
-        ok = (merit <= m0 + 1e-12 * (1.0 + m0)) | (tries[act] >= 7)
-        if bad.any():
-            failed[act[bad]] = True
-            ok &= ~bad
+        trial = s.u + s.step * s.d
+        if s.soc.any():
+            trial = np.where(s.soc, s.u + s.d_soc, trial)
+        m_act = s.pid.size
+        slow = np.flatnonzero(s.it >= SLOW_ITERATIONS) if gradient else np.zeros(0, int)
+        if slow.size:
+            # a problem still going after SLOW_ITERATIONS steps takes its curvature from differences of the
+            # analytic gradient at n_var more points (in the same call) instead of the SR1 estimate
+            ts = trial[:, slow]
+            pts = np.concatenate([trial] + [ts + HESS_STEP * e[:, None] for e in np.eye(n_var)], axis=1)
+            g_all, gr_all = ev(pts, np.concatenate([s.pid] + [s.pid[slow]] * n_var))
+            gt, grt = g_all[:m_act], gr_all[:, :m_act]
+            h_fd = (gr_all[:, m_act:].reshape(n_var, n_var, slow.size) - grt[:, None, slow]) / HESS_STEP
+            h_fd = 0.5 * (h_fd + h_fd.transpose(1, 0, 2))  # d grad_i / d u_j, symmetrised
+            n_evals += slow.size * n_var
+        else:
+            gt, grt = ev(trial, s.pid)
+        n_evals += m_act * per_point
+        bad = ~np.isfinite(gt + grt.sum(axis=0))
+        tt = _dot(trial, trial)
+        merit = 0.5 * tt + s.c * np.abs(gt)
+        ok = ((merit <= s.merit0 + 1e-12 * (1.0 + s.merit0)) | (s.tries >= 7)) & ~bad
         rejected = ~(ok | bad)
-        rej = act[rejected]
-        if rej.size:
+        if rejected.any():
             # a full step rejected by the merit (Maratos effect on a curved surface): try it once with a
             # second-order correction, the trial point projected back onto its own linearised surface; if that
             # is rejected too, backtrack from the full step as usual
-            first = rejected & (tries[act] == 0) & ~soc[act]
-            was_soc = rejected & soc[act]
+            first = rejected & (s.tries == 0) & ~s.soc
+            was_soc = rejected & s.soc
             plain = rejected & ~first & ~was_soc
             if first.any():
-                f = act[first]
-                gr_f = grt[first]
-                d_soc[f] = trial[first] - u[f] - (gt[first] / np.einsum("ij,ij->i", gr_f, gr_f))[:, None] * gr_f
-                soc[f] = True
-            if was_soc.any():
-                w = act[was_soc]
-                soc[w] = False
-                step[w], tries[w] = 0.5, 1
-            pl = act[plain]
-            step[pl] *= 0.5
-            tries[pl] += 1
-            n_soc = int(soc.sum())
-        if ok.all():
-            acc = act
-        else:
-            acc, trial, gt, grt = act[ok], trial[ok], gt[ok], grt[ok]
-        if acc.size == 0:
-            act = rej
-            continue
-        u_old = u[acc]
-        g_old = grad[acc]
-        un_new = np.sqrt(np.einsum("ij,ij->i", trial, trial))
-        still = np.abs(un_new - np.sqrt(np.einsum("ij,ij->i", u_old, u_old))) <= tol_beta * np.maximum(1.0, un_new)
-        steady, was_still[acc] = still & was_still[acc], still
-        u[acc], g[acc], grad[acc] = trial, gt, grt
-        it = iterations[acc] + 1
-        iterations[acc] = it
-        gn = np.sqrt(np.einsum("ij,ij->i", grt, grt))
+                gr2 = np.where(first, _dot(grt, grt), 1.0)
+                s.d_soc = np.where(first, trial - s.u - (gt / gr2) * grt, s.d_soc)
+                s.m_full = np.where(first, merit, s.m_full)
+            s.soc = (s.soc & ~was_soc) | first
+            # backtrack to the minimum of the quadratic through the merit at 0 (value, slope) and at the rejected
+            # step (the full step's merit after a rejected correction), kept within [0.1, 0.5] of that step
+            t1 = np.where(was_soc, 1.0, s.step)
+            m1 = np.where(was_soc, s.m_full, merit)
+            curv = (m1 - s.merit0 - s.slope * t1) / (t1 * t1)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t_star = np.where(curv > 0.0, -s.slope / (2.0 * curv), 0.5 * t1)
+            shrunk = np.clip(t_star, 0.1 * t1, 0.5 * t1)
+            back = was_soc | plain
+            s.step = np.where(back, shrunk, s.step)
+            s.tries = np.where(was_soc, 1, s.tries + plain)
+        # accepted steps move to their trial point; convergence is judged there
+        un_new = np.sqrt(tt)
+        still = np.abs(un_new - np.sqrt(_dot(s.u, s.u))) <= tol_beta * np.maximum(1.0, un_new)
+        gn = np.sqrt(_dot(grt, grt))
         inv_gn = 1.0 / np.maximum(gn, 1e-300)
-        gu = np.einsum("ij,ij->i", grt, trial)  # = -|grad| (alpha . u)
-        perp2 = np.maximum(un_new**2 - (gu * inv_gn) ** 2, 0.0)
+        gu = _dot(grt, trial)  # = -|grad| (alpha . u)
+        perp2 = np.maximum(tt - (gu * inv_gn) ** 2, 0.0)
         on_surface = np.abs(gt) <= tol * gn
         # a design point on a crease of g never lines up with one face's normal; |u| standing still on the
         # surface for two accepted steps is convergence of beta there
-        conv = on_surface & ((perp2 <= (tol_direction * np.maximum(1.0, np.abs(gu) * inv_gn)) ** 2) | steady)
-        converged[acc] = conv
-        far = un_new >= beta_cap
-        if far.any():
-            # not reached: beyond the cap, still on the mean point's side, and the linearised surface farther still
-            reach = np.abs(gu - gt) * inv_gn
-            cap = far & (gt * side[acc] > 0.0) & (reach >= beta_cap) & ~conv
-            capped[acc] = cap
-            conv = conv | cap
-        keep = ~conv & (it < max_iter)
-        more = acc[keep]
-        if more.size:
-            # the curvature estimate is only needed by the problems that go on
-            tk = trial[keep]
-            h_more = _sr1_update(hess[more], tk - u_old[keep], grt[keep] - g_old[keep])
-            hess[more] = h_more
-            more = plan(more, tk, gt[keep], grt[keep], h_more, gn[keep], un_new[keep])
-        act = np.concatenate([rej, more]) if rej.size else more
+        conv = ok & on_surface & ((perp2 <= (tol_direction * np.maximum(1.0, np.abs(gu) * inv_gn)) ** 2)
+                                  | (still & s.still))
+        # not reached: beyond the cap, still on the mean point's side, and the linearised surface farther still
+        cap = ok & ~conv & (un_new >= beta_cap) & (gt * s.side > 0.0) & (np.abs(gu - gt) * inv_gn >= beta_cap)
+        step_u, step_grad = trial - s.u, grt - s.grad
+        if ok.all():
+            s.u, s.g, s.grad, s.still = trial, gt, grt, still
+        else:
+            s.u, s.g = np.where(ok, trial, s.u), np.where(ok, gt, s.g)
+            s.grad, s.still = np.where(ok, grt, s.grad), np.where(ok, still, s.still)
+        s.it = s.it + ok
+        if bad.any():
+            failed[s.pid[bad]] = True
+        done = conv | cap | bad | (ok & (s.it >= max_iter))
+        if ok.any():  # the accepted steps learn curvature (SR1, or the differences above)
+            h = _sr1_update(s.hess, step_u, step_grad)
+            if slow.size:
+                h[:, :, slow] = h_fd
+            s.hess = h if ok.all() else np.where(ok, h, s.hess)
+        s.moved = ok
+        if done.any():
+            finish(done, conv, cap)
+        if s.moved.any():  # those that go on plan their next step; a rejected step keeps its plan
+            flat = _plan(s, None if s.moved.all() else s.moved, radius)
+            if flat.any():
+                capped[s.pid[flat]] = True
+                finish(flat)
+    if s.pid.size:
+        finish(np.ones(s.pid.size, bool))  # out of rounds: the last iterates, not converged
 
-    gn = np.linalg.norm(grad, axis=1)
-    alpha = -grad / np.maximum(gn, 1e-300)[:, None]
-    beta = side * np.linalg.norm(u, axis=1)
+    gn = np.sqrt(_dot(grad_end, grad_end))
+    alpha = (-grad_end / np.maximum(gn, 1e-300)).T
+    alpha = np.where((capped & (gn == 0.0))[:, None], 0.0, alpha)
+    beta = side * np.sqrt(_dot(u_end, u_end))
     beta = np.where(capped, side * beta_cap, np.clip(beta, -beta_cap, beta_cap))
     beta = np.where(failed, np.nan, beta)  # g was NaN/inf somewhere on the way: no estimate at all
-    alpha = np.where((capped & (gn == 0.0))[:, None], 0.0, alpha)
+    u = np.ascontiguousarray(u_end.T)
     return FormResult(
         beta=beta,
         probability=ndtr(-beta),
@@ -297,93 +331,118 @@ def form(
     )
 
 
+#: a problem still iterating after this many steps takes its curvature from gradient differences of HESS_STEP in u
+SLOW_ITERATIONS = 6
+HESS_STEP = 1e-5
 MAX_STRETCH, MIN_TRUST = 2.0, 0.3  # an SQP step longer than 2 |HL-RF step| + 0.3 is replaced by the HL-RF step
 
 
-def _sqp_direction(u, g, a, an, hess, eye, min_curv=0.2):
-    """Step d and multiplier of the QP  min u.d + d.H.d/2  s.t.  g + a.d = 0,  H = I + lambda hess (batched).
+def _plan(s: _Active, mask: np.ndarray | None, radius: float, first: bool = False) -> np.ndarray:
+    """New step (direction, merit penalty, base merit) from the current points of the columns in ``mask`` (all when
+    None), the HL-RF step when ``first``; returns the columns whose limit state has no slope at all there."""
+    gn = np.sqrt(_dot(s.grad, s.grad))
+    un2 = _dot(s.u, s.u)
+    flat = gn <= 1e-12 * np.maximum(np.abs(s.g), 1e-300)
+    grad = s.grad
+    if flat.any():  # the limit state does not depend on the variables here: any direction, the problem ends
+        grad = np.where(flat, np.eye(grad.shape[0], 1), grad)
+        gn = np.where(flat, 1.0, gn)
+    dd, nu = _sqp_direction(s.u, s.g, grad, gn, None if first else s.hess)
+    target = s.u + dd
+    tn = np.sqrt(_dot(target, target))
+    d = target * np.minimum(1.0, radius / np.maximum(tn, 1e-300)) - s.u
+    # exact-penalty merit 1/2 |u|^2 + c |g|, c above the multiplier so that d is a descent direction
+    c = np.maximum(2.0 * np.sqrt(un2) / gn, 2.0 * np.abs(nu)) + 1.0 / gn
+    merit0 = 0.5 * un2 + c * np.abs(s.g)
+    slope = _dot(s.u, d) - c * np.abs(s.g)  # of the merit along d at 0 (a.d = -g)
+    if mask is None:
+        m = s.pid.size
+        s.d, s.c, s.merit0, s.slope = d, c, merit0, slope
+        s.step, s.tries, s.soc = np.ones(m), np.zeros(m, int), np.zeros(m, bool)
+    else:
+        s.d, s.c, s.merit0 = np.where(mask, d, s.d), np.where(mask, c, s.c), np.where(mask, merit0, s.merit0)
+        s.slope = np.where(mask, slope, s.slope)
+        s.step, s.tries, s.soc = np.where(mask, 1.0, s.step), np.where(mask, 0, s.tries), s.soc & ~mask
+        flat &= mask
+    return flat
+
+
+def _sqp_direction(u, g, a, an, hess, min_curv=0.2):
+    """Step d and multiplier of the QP  min u.d + d.H.d/2  s.t.  g + a.d = 0,  H = I + lambda hess (batched,
+    problems on the last axis: u, a (k, m), hess (k, k, m)).
 
     lambda = -(a.u)/|a|^2 estimates the multiplier of 1/2|u|^2 + lambda g. Where the step meets curvature
     d.H.d below min_curv |d|^2 (H not safely positive along it) the plain HL-RF step to ((a.u - g)/|a|^2) a is
-    taken instead, which is also what hess = 0 gives.
+    taken instead, which is also what hess None gives.
     """
-    m, nv = u.shape
-    au = np.einsum("ij,ij->i", a, u)
-    if hess is None:  # no curvature known yet: the HL-RF step
-        nu = (g - au) / an**2
-        return -nu[:, None] * a - u, nu
-    h = eye + (-au / an**2)[:, None, None] * hess
-    if m < _SMALL_BATCH:
-        kkt = np.zeros((m, nv + 1, nv + 1))
-        kkt[:, :nv, :nv] = h
-        kkt[:, :nv, nv] = a
-        kkt[:, nv, :nv] = a
-        rhs = np.concatenate([-u, -g[:, None]], axis=1)
-        sol = np.linalg.solve(kkt, rhs[..., None])[..., 0]
-        d, nu = sol[:, :nv], sol[:, nv]
-        ok = np.ones(m, bool)
-    else:
-        # H d = -u - nu a, a.d = -g: d = z1 - nu z2 with H [z1 z2] = [-u a], nu = (a.z1 + g) / (a.z2)
-        z, ok = _solve_batched(h, np.stack([-u, a], axis=-1))
-        az = np.einsum("ni,nir->nr", a, z)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            nu = (az[:, 0] + g) / az[:, 1]
-        d = z[..., 0] - nu[:, None] * z[..., 1]
-        ok &= np.isfinite(nu)
-    curv = nu * g - np.einsum("ni,ni->n", d, u)  # d.H.d, from H d = -u - nu a and a.d = -g
+    au = _dot(a, u)
     nu_p = (g - au) / an**2
-    d_p = -nu_p[:, None] * a - u  # the HL-RF step
-    dd = np.einsum("ni,ni->n", d, d)
+    d_p = -nu_p * a - u  # the HL-RF step
+    if hess is None:
+        return d_p, nu_p
+    k = u.shape[0]
+    h = hess * (-au / an**2)
+    h.reshape(k * k, -1)[:: k + 1] += 1.0  # + I
+    # H d = -u - nu a, a.d = -g: d = z1 - nu z2 with H [z1 z2] = [-u a], nu = (a.z1 + g) / (a.z2)
+    z, ok = _solve_batched(h, np.stack([-u, a], axis=1))
+    az = np.einsum("km,krm->rm", a, z)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        nu = (az[0] + g) / az[1]
+        d = z[:, 0] - nu * z[:, 1]
+    ok &= np.isfinite(nu)
+    curv = nu * g - _dot(d, u)  # d.H.d, from H d = -u - nu a and a.d = -g
+    dd = _dot(d, d)
     # the curvature model is trusted along d only where it is safely positive there and d is not much longer than
     # the HL-RF step (an SR1 estimate from one or two steps can be far off and throw the iterate away)
-    plain = ~(ok & (curv >= min_curv * dd) & (dd <= (MAX_STRETCH * np.sqrt(np.einsum("ni,ni->n", d_p, d_p))
-                                                      + MIN_TRUST) ** 2))
-    if np.any(plain):
-        d[plain] = d_p[plain]
-        nu[plain] = nu_p[plain]
-    return d, nu
+    trusted = ok & (curv >= min_curv * dd) & (dd <= (MAX_STRETCH * np.sqrt(_dot(d_p, d_p)) + MIN_TRUST) ** 2)
+    if trusted.all():
+        return d, nu
+    return np.where(trusted, d, d_p), np.where(trusted, nu, nu_p)
 
 
-#: below this many problems numpy's LAPACK solve is faster than the batched elimination (per-matrix overhead)
-_SMALL_BATCH = 128
+#: below this many problems one LAPACK call beats the elimination's numpy calls (per-call overhead)
+_SMALL_BATCH = 48
 
 
 def _solve_batched(h, rhs):
-    """Solve h z = rhs for a stack of small symmetric systems (m, k, k), (m, k, r): Gaussian elimination without
-    pivoting vectorised over the stack (problems on the last axis, contiguous). A pivot below 1e-8 (h far from
-    positive definite) flags the problem (ok = False) instead of dividing by it."""
-    mat = np.ascontiguousarray(h.transpose(1, 2, 0))
-    r = np.ascontiguousarray(rhs.transpose(1, 2, 0))
-    k = mat.shape[0]
-    ok = np.ones(h.shape[0], bool)
-    for j in range(k):
-        piv = mat[j, j]
-        small = np.abs(piv) < 1e-8
-        if small.any():
-            ok &= ~small
-            mat[j, j] = piv = np.where(small, 1.0, piv)
-        if j + 1 < k:
-            f = mat[j + 1:, j] / piv
-            mat[j + 1:, j + 1:] -= f[:, None] * mat[j, None, j + 1:]
-            r[j + 1:] -= f[:, None] * r[j, None]
-    z = np.empty_like(r)
-    for j in range(k - 1, -1, -1):
-        z[j] = (r[j] - (mat[j, j + 1:, None] * z[j + 1:]).sum(0)) / mat[j, j]
-    return z.transpose(2, 0, 1), ok
+    """Solve h z = rhs for a stack of small systems h (k, k, m), rhs (k, r, m), problems on the last axis.
+
+    Gaussian elimination without pivoting (h is I + a small symmetric term) vectorised along the problems, then
+    back substitution; a pivot below 1e-8 (h far from positive definite) flags the problem (ok = False), its z is
+    then meaningless. A small stack goes to LAPACK in one call instead (same flag for a singular h)."""
+    k, m = h.shape[0], h.shape[-1]
+    if m < _SMALL_BATCH:
+        try:
+            z = np.linalg.solve(h.transpose(2, 0, 1), rhs.transpose(2, 0, 1)).transpose(1, 2, 0)
+            return z, np.isfinite(z).all(axis=(0, 1))
+        except np.linalg.LinAlgError:
+            pass  # a singular h in the stack: the elimination flags it alone
+    aug = np.concatenate([h, rhs], axis=1)  # (k, k + r, m)
+    smallest = np.abs(aug[0, 0])
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for j in range(k - 1):
+            f = aug[j + 1:, j] / aug[j, j]
+            aug[j + 1:, j + 1:] -= f[:, None] * aug[j, j + 1:]
+            smallest = np.minimum(smallest, np.abs(aug[j + 1, j + 1]))
+        z = np.empty_like(rhs)
+        for j in range(k - 1, -1, -1):
+            rest = aug[j, k:] if j == k - 1 else aug[j, k:] - np.einsum("im,irm->rm", aug[j, j + 1:k], z[j + 1:])
+            z[j] = rest / aug[j, j]
+    return z, smallest >= 1e-8
 
 
 def _sr1_update(hess, s, y):
-    """Symmetric rank-one update of Hessian estimates from steps s and gradient changes y (batched).
+    """Symmetric rank-one update of Hessian estimates hess (k, k, m) from steps s and gradient changes y (k, m).
 
     SR1 rather than BFGS because the Hessian of a limit state may be indefinite; skipped where the step is
     shorter than the finite-difference noise or the denominator is ill-conditioned (Nocedal & Wright §6.2).
     """
-    r = y - np.einsum("nij,nj->ni", hess, s)
-    den = np.einsum("ni,ni->n", r, s)
-    rn, sn = np.linalg.norm(r, axis=1), np.linalg.norm(s, axis=1)
-    ok = (np.abs(den) > 1e-6 * rn * sn) & (sn > 1e-4)
+    r = y - np.einsum("ijm,jm->im", hess, s)
+    den = _dot(r, s)
+    r2, s2 = _dot(r, r), _dot(s, s)
+    ok = (den * den > 1e-12 * r2 * s2) & (s2 > 1e-8)
     upd = np.where(ok, 1.0 / np.where(ok, den, 1.0), 0.0)
-    return hess + upd[:, None, None] * r[:, :, None] * r[:, None, :]
+    return hess + (upd * r)[:, None] * r
 
 
 @dataclass(frozen=True)
@@ -458,17 +517,23 @@ def monte_carlo(
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(24)
 _GL_T = 0.5 * (_GL_X + 1.0)  # nodes mapped to [0, 1]
+#: sin(theta t_k) at the nodes as a matrix product: its Taylor series in theta, sum_j theta^(2j+1) c_jk with
+#: c_jk = (-1)^j t_k^(2j+1) / (2j+1)!; 10 terms leave < 1e-15 for |theta| <= pi/2 (theta = asin(rho))
+_SIN_J = np.arange(10)
+_SIN_COEF = ((-1.0) ** _SIN_J / np.cumprod(np.r_[1.0, np.arange(2.0, 21.0)])[2 * _SIN_J])[:, None] \
+    * _GL_T[None, :] ** (2 * _SIN_J + 1)[:, None]
 
 
 def bivariate_normal_cdf(a: np.ndarray, b: np.ndarray, rho: np.ndarray) -> np.ndarray:
     """Phi_2(a, b; rho), vectorised: Phi(a)Phi(b) + 1/(2 pi) int_0^asin(rho) exp(-(a²+b²-2ab sin t)/(2cos²t)) dt.
 
     The substitution r = sin t removes the 1/sqrt(1 - r²) singularity of the classical integral in the
-    correlation (Sheppard / Drezner-Wesolowsky), so 24-point Gauss-Legendre is accurate up to |rho| = 1.
+    correlation (Sheppard / Drezner-Wesolowsky), so 24-point Gauss-Legendre is accurate up to |rho| = 1. The
+    sines at the nodes come from one matrix product (`_SIN_COEF`), cheaper than 24 calls of sin per value.
     """
     a, b, rho = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (a, b, rho)))
     top = np.arcsin(np.clip(rho, -1.0, 1.0))
-    st = np.sin(top[..., None] * _GL_T)  # the nodes are interior, so cos^2 t > 0 even at |rho| = 1
+    st = (top[..., None] * (top * top)[..., None] ** _SIN_J) @ _SIN_COEF  # sin(top t_k); interior nodes: |st| < 1
     with np.errstate(over="ignore", under="ignore"):
         expo = ((2.0 * a * b)[..., None] * st - (a * a + b * b)[..., None]) / (2.0 * (1.0 - st * st))
         integral = top * (np.exp(expo) @ _GL_W) * (0.25 / np.pi)
@@ -486,34 +551,40 @@ class SeriesSystem:
     correlation: np.ndarray  # (..., m, m) rho_ij = alpha_i . alpha_j
 
 
+#: relative size below which a pair's joint failure probability is not computed (`series_system`)
+PAIR_NEGLIGIBLE = 1e-6
+
+
 def series_system(beta: np.ndarray, alpha: np.ndarray) -> SeriesSystem:
     """Ditlevsen bounds on P(union of the linearised mode events) from beta (..., m) and alpha (..., m, n_var).
 
     Each mode i is linearised at its design point as {alpha_i . u > beta_i}; two modes then fail together with
-    the bivariate normal probability Phi_2(-beta_i, -beta_j; alpha_i . alpha_j). Modes are ordered by decreasing
-    probability (which tightens the bounds); lower = P1 + sum_i max(0, Pi - sum_{j<i} Pij),
-    upper = P1 + sum_i (Pi - max_{j<i} Pij). Vectorised over the leading axes.
+    the bivariate normal probability Phi_2(-beta_i, -beta_j; alpha_i . alpha_j). Modes are taken in order of
+    decreasing probability (which tightens the bounds); lower = P1 + sum_i max(0, Pi - sum_{j<i} Pij),
+    upper = P1 + sum_i (Pi - max_{j<i} Pij), "j < i" meaning j comes earlier in that order (worked with a
+    precedence mask instead of sorting the arrays). A pair whose less likely mode is below PAIR_NEGLIGIBLE of the
+    most likely one is not integrated (Pij = 0: the bounds move by less than that fraction, the upper one up).
+    Vectorised over the leading axes.
     """
     beta = np.asarray(beta, dtype=float)
     alpha = np.asarray(alpha, dtype=float)
     m = beta.shape[-1]
-    order = np.argsort(beta, axis=-1)  # ascending beta = decreasing probability
-    b = np.take_along_axis(beta, order, -1)
-    al = np.take_along_axis(alpha, order[..., None], -2)
-    rho = np.clip(np.einsum("...iv,...jv->...ij", al, al), -1.0, 1.0)
-    p = ndtr(-b)
-    ii, jj = np.tril_indices(m, -1)  # pairs j < i only: P_ij is symmetric
+    ii, jj = np.triu_indices(m, 1)  # the pairs i < j: P_ij and rho_ij are symmetric
+    rho_pairs = np.clip(np.einsum("...pv,...pv->...p", alpha[..., ii, :], alpha[..., jj, :]), -1.0, 1.0)
+    corr = np.zeros(beta.shape + (m,))
+    corr[..., ii, jj] = corr[..., jj, ii] = rho_pairs
+    corr[..., np.arange(m), np.arange(m)] = np.clip(np.einsum("...iv,...iv->...i", alpha, alpha), 0.0, 1.0)
+    p = ndtr(-beta)
+    need = np.minimum(p[..., ii], p[..., jj]) >= PAIR_NEGLIGIBLE * p.max(axis=-1, keepdims=True)
+    p_pairs = np.zeros(need.shape)
+    p_pairs[need] = bivariate_normal_cdf(-beta[..., ii][need], -beta[..., jj][need], rho_pairs[need])
     pair = np.zeros(beta.shape + (m,))
-    pair[..., ii, jj] = bivariate_normal_cdf(-b[..., ii], -b[..., jj], rho[..., ii, jj])
-    lower = p[..., 0].copy()
-    upper = p[..., 0].copy()
-    for i in range(1, m):  # m = 3 modes: a fixed, tiny loop over modes, vectorised over problems
-        lower += np.maximum(0.0, p[..., i] - pair[..., i, :i].sum(-1))
-        upper += p[..., i] - pair[..., i, :i].max(-1)
-    upper = np.clip(upper, p[..., 0], 1.0)
-    lower = np.clip(lower, p[..., 0], upper)
-    inv = np.argsort(order, axis=-1)
-    corr = np.take_along_axis(np.take_along_axis(rho, inv[..., None], -2), inv[..., None, :], -1)
+    pair[..., ii, jj] = pair[..., jj, ii] = p_pairs
+    rank = np.argsort(np.argsort(beta, axis=-1), axis=-1)  # 0 = the most probable mode
+    before = pair * (rank[..., None, :] < rank[..., :, None])  # P_ij where mode j precedes mode i
+    first = p.max(axis=-1)
+    upper = np.clip((p - before.max(axis=-1)).sum(axis=-1), first, 1.0)
+    lower = np.clip(np.maximum(0.0, p - before.sum(axis=-1)).sum(axis=-1), first, upper)
     return SeriesSystem(lower, upper, upper, -ndtri(upper), corr)
 
 
