@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 19386688256
+    nanoseconds: 19427964102
   starting_time:
-    nanoseconds_since_epoch: 1797285544479586227
-  message_count: 204
+    nanoseconds_since_epoch: 1797292625501164239
+  message_count: 195
   topics_with_message_count:
   - topic_metadata:
       name: /diagnostics
@@ -43,29 +43,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 83
-  - topic_metadata:
-      name: /gust_front/advisory
-      type: windsafe_msgs/msg/SpeedAdvisory
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: transient_local
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_b743c89b5ed64f38717375fa4cda3cece7ff7bbd7c3dfe8d767dc04ebfd08894
-    message_count: 43
+    message_count: 77
   - topic_metadata:
       name: /gust_front/risk
       type: windsafe_msgs/msg/RiskAssessment
@@ -87,7 +65,29 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_0dfeffde58a86f8078f01f9711bf8597c986c4225433e6e2bce879e0c8824bb1
-    message_count: 39
+    message_count: 38
+  - topic_metadata:
+      name: /gust_front/advisory
+      type: windsafe_msgs/msg/SpeedAdvisory
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: transient_local
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_b743c89b5ed64f38717375fa4cda3cece7ff7bbd7c3dfe8d767dc04ebfd08894
+    message_count: 42
   - topic_metadata:
       name: /gust_front/wind
       type: windsafe_msgs/msg/WindObservation
@@ -109,7 +109,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_520397d56c015f7d667bd13ecfe5d568d795a6d5dc072e91fc88a69703b12a87
-    message_count: 39
+    message_count: 38
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -117,9 +117,9 @@ rosbag2_bagfile_information:
   files:
   - path: gust_front_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797285544479586227
+      nanoseconds_since_epoch: 1797292625501164239
     duration:
-      nanoseconds: 19386688256
-    message_count: 204
+      nanoseconds: 19427964102
+    message_count: 195
   custom_data: null
   ros_distro: jazzy

@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 20956922262
+    nanoseconds: 23942898043
   starting_time:
-    nanoseconds_since_epoch: 1797285582393489678
-  message_count: 258
+    nanoseconds_since_epoch: 1797292661565130581
+  message_count: 291
   topics_with_message_count:
   - topic_metadata:
       name: /diagnostics
@@ -28,7 +28,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 120
+    message_count: 134
   - topic_metadata:
       name: /sensor_failure/advisory
       type: windsafe_msgs/msg/SpeedAdvisory
@@ -50,7 +50,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b743c89b5ed64f38717375fa4cda3cece7ff7bbd7c3dfe8d767dc04ebfd08894
-    message_count: 56
+    message_count: 63
   - topic_metadata:
       name: /sensor_failure/wind
       type: windsafe_msgs/msg/WindObservation
@@ -72,7 +72,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_520397d56c015f7d667bd13ecfe5d568d795a6d5dc072e91fc88a69703b12a87
-    message_count: 41
+    message_count: 47
   - topic_metadata:
       name: /sensor_failure/risk
       type: windsafe_msgs/msg/RiskAssessment
@@ -94,7 +94,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_0dfeffde58a86f8078f01f9711bf8597c986c4225433e6e2bce879e0c8824bb1
-    message_count: 41
+    message_count: 47
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -102,9 +102,9 @@ rosbag2_bagfile_information:
   files:
   - path: sensor_failure_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797285582393489678
+      nanoseconds_since_epoch: 1797292661565130581
     duration:
-      nanoseconds: 20956922262
-    message_count: 258
+      nanoseconds: 23942898043
+    message_count: 291
   custom_data: null
   ros_distro: jazzy
