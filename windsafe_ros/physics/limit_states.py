@@ -115,13 +115,14 @@ def smooth_min_same_sign(a, b) -> np.ndarray:
 class ComponentTables:
     """Per class and component, the yaw functions and constants of the unified margin form (module docstring).
 
-    cells: (n_class * 4 * n_cell, 24), for each yaw cell the cubic coefficients c3, c2, c1, c0 (in that order,
-    each for k_N, k_Y, k_X and then for their slopes dk/dt) of t in [0, 1] across the cell, so that one Horner
-    pass gives the k and their slopes;
+    cells: (n_class * 4 * n_cell, 12), for each yaw cell the cubic coefficients c3, c2, c1, c0 (in that order,
+    each for k_N, k_Y, k_X) of t in [0, 1] across the cell; cells_slopes (.., 24) the same with the coefficients
+    of the slopes dk/dt after those of each power, so that one Horner pass gives the k and their slopes;
     params: (n_class * 4, 6) columns k_q, n_c, n_e, y_c, x_0, w_mu. Row of a problem = class * 4 + component.
     """
 
     cells: np.ndarray
+    cells_slopes: np.ndarray
     params: np.ndarray
     n_cell: int
     step_deg: float
@@ -184,7 +185,8 @@ def component_tables(batch: VehicleBatch, eta_limit: float = 1.0) -> ComponentTa
     slope[..., :3] = comb[..., 1:] * np.array([1.0, 2.0, 3.0])
     both = np.concatenate([comb, slope], axis=-2)  # (class, component, cell, k then dk/dt, poly c0..c3)
     cells_rev = both[..., ::-1].transpose(0, 1, 2, 4, 3)  # (class, component, cell, poly c3..c0, k and dk/dt)
-    out = ComponentTables(np.ascontiguousarray(cells_rev.reshape(nc_ * 4 * n_cell, 24)), np.ascontiguousarray(params),
+    out = ComponentTables(np.ascontiguousarray(cells_rev[..., :3].reshape(nc_ * 4 * n_cell, 12)),
+                          np.ascontiguousarray(cells_rev.reshape(nc_ * 4 * n_cell, 24)), np.ascontiguousarray(params),
                           n_cell, float(batch.yaw_grid_deg[1] - batch.yaw_grid_deg[0]))
     cache[key] = out
     return out
@@ -217,9 +219,9 @@ def component_margins_flat(tables: ComponentTables, row: np.ndarray, x: np.ndarr
     q = k_q * v2
     i = np.fmin(yaw, tables.n_cell - 1.0).astype(np.intp)  # NaN -> last cell, and stays NaN through t
     t = (yaw - i)[:, None]
-    c = tables.cells[row * tables.n_cell + i].reshape(-1, 4, 6)  # per row: c3, c2, c1, c0 of k_N, k_Y, k_X, slopes
-    if not gradient:
-        c = c[:, :, :3]
+    cell = row * tables.n_cell + i
+    # per row: c3, c2, c1, c0 of k_N, k_Y, k_X (and of their slopes for the gradient)
+    c = tables.cells_slopes[cell].reshape(-1, 4, 6) if gradient else tables.cells[cell].reshape(-1, 4, 3)
     kk = ((c[:, 0] * t + c[:, 1]) * t + c[:, 2]) * t + c[:, 3]  # (n, 3 or 6): k_N, k_Y, k_X (, dk/dt per step)
     ct = 1.0 / np.sqrt(1.0 + e * e)
     nn = ct * (n_c + n_e * e) + q * kk[:, 0]
