@@ -122,9 +122,9 @@ class _Active:
     Column-wise, every numpy operation of a round runs along the problems (long inner loops, no small-axis
     broadcasting); the float fields are compacted as one array so that dropping problems costs few calls."""
 
-    __slots__ = ("u", "g", "grad", "hess", "d", "d_soc", "c", "merit0", "step", "slope", "m_full", "side",
-                 "pid", "tries", "it", "soc", "still", "moved")
-    _FLOATS = 12  # the first slots: float fields, compacted together
+    __slots__ = ("u", "g", "grad", "hess", "d", "c", "merit0", "step", "slope", "side", "pid", "tries", "it", "still",
+                 "moved")
+    _FLOATS = 10  # the first slots: float fields, compacted together
 
     def keep(self, mask: np.ndarray) -> None:
         """Drop the columns outside ``mask``: the float fields as rows of one array (one compress), then views."""
@@ -170,10 +170,12 @@ def form(
     a problem whose iterate sits beyond beta_cap on the side of its mean point is "not reached" (capped,
     beta = +-beta_cap). A problem that is neither after ``max_iter`` keeps its last iterate, ``converged =
     False``; one whose limit state returns a non-finite value stops there with beta = NaN, ``converged = False``.
-    A rejected step backtracks to the minimum of the merit's quadratic model (within [0.1, 0.5] of the step). With
-    ``gradient=True`` a problem still iterating after SLOW_ITERATIONS steps takes its curvature from differences of
-    the analytic gradient instead of SR1: the few slow problems set the number of rounds, and a round costs about
-    the same whatever it evaluates, so their extra points are nearly free and shorten the tail.
+    A rejected full step is retried in the same round with a second-order correction (a second limit-state call
+    for those problems only); a rejected correction or shorter step backtracks to the minimum of the merit's
+    quadratic model (within [0.1, 0.5] of the step) in the next round. With ``gradient=True`` a problem still
+    iterating after SLOW_ITERATIONS steps takes its curvature from differences of the analytic gradient instead
+    of SR1. Both shorten the path of the slowest problems, which sets the number of rounds; a round costs
+    mostly numpy call overhead, so the extra points are nearly free.
     Each problem's result depends on its own inputs only (no state is kept between calls); the solver state is
     held one column per problem (`_Active`).
     """
@@ -198,9 +200,6 @@ def form(
     side = np.where(s.g >= 0.0, 1.0, -1.0)  # sign of beta: + when the mean point is safe
     s.side = side
     s.hess = np.zeros((n_var, n_var, n))  # estimate of the Hessian of g; zero = plain HL-RF steps
-    s.d_soc = np.zeros((n_var, n))  # second-order correction of a rejected full step
-    s.m_full = np.zeros(n)  # merit at that full step (to backtrack from if the correction fails too)
-    s.soc = np.zeros(n, bool)  # the trial is that correction
     s.still = np.zeros(n, bool)  # |u| moved less than tol_beta at the last accepted step
     s.it = np.zeros(n, int)  # accepted steps
     s.moved = np.zeros(n, bool)  # the trial of this round was accepted
@@ -220,16 +219,14 @@ def form(
     capped[:] = flat & ~failed
     if (failed | flat).any():
         finish(failed | flat)
-    # Each round evaluates every active problem once, at its trial point: a new step or a halved one, so that
-    # backtracking never costs a separate call of the limit state. Problems leave the active set as they finish.
-    for _ in range(8 * max_iter):
+    # Each round evaluates every active problem at its trial point (a new step or a shortened one) in one call of
+    # the limit state, plus the corrections of rejected full steps in a second one. Problems leave as they finish.
+    for round_ in range(8 * max_iter):
         if s.pid.size == 0:
             break
         trial = s.u + s.step * s.d
-        if s.soc.any():
-            trial = np.where(s.soc, s.u + s.d_soc, trial)
         m_act = s.pid.size
-        slow = np.flatnonzero(s.it >= SLOW_ITERATIONS) if gradient else np.zeros(0, int)
+        slow = np.flatnonzero(s.it >= SLOW_ITERATIONS) if gradient and round_ >= SLOW_ITERATIONS else _NONE
         if slow.size:
             # a problem still going after SLOW_ITERATIONS steps takes its curvature from differences of the
             # analytic gradient at n_var more points (in the same call) instead of the SR1 estimate
@@ -249,28 +246,30 @@ def form(
         ok = ((merit <= s.merit0 + 1e-12 * (1.0 + s.merit0)) | (s.tries >= 7)) & ~bad
         rejected = ~(ok | bad)
         if rejected.any():
-            # a full step rejected by the merit (Maratos effect on a curved surface): try it once with a
-            # second-order correction, the trial point projected back onto its own linearised surface; if that
-            # is rejected too, backtrack from the full step as usual
-            first = rejected & (s.tries == 0) & ~s.soc
-            was_soc = rejected & s.soc
-            plain = rejected & ~first & ~was_soc
-            if first.any():
-                gr2 = np.where(first, _dot(grt, grt), 1.0)
-                s.d_soc = np.where(first, trial - s.u - (gt / gr2) * grt, s.d_soc)
-                s.m_full = np.where(first, merit, s.m_full)
-            s.soc = (s.soc & ~was_soc) | first
-            # backtrack to the minimum of the quadratic through the merit at 0 (value, slope) and at the rejected
-            # step (the full step's merit after a rejected correction), kept within [0.1, 0.5] of that step
-            t1 = np.where(was_soc, 1.0, s.step)
-            m1 = np.where(was_soc, s.m_full, merit)
-            curv = (m1 - s.merit0 - s.slope * t1) / (t1 * t1)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                t_star = np.where(curv > 0.0, -s.slope / (2.0 * curv), 0.5 * t1)
-            shrunk = np.clip(t_star, 0.1 * t1, 0.5 * t1)
-            back = was_soc | plain
-            s.step = np.where(back, shrunk, s.step)
-            s.tries = np.where(was_soc, 1, s.tries + plain)
+            # a rejected full step (Maratos effect on a curved surface) is retried at once, in a second and small
+            # call, with a second-order correction: the trial point projected back onto its own linearised surface
+            f = np.flatnonzero(rejected & (s.tries == 0))
+            if f.size:
+                gf = grt[:, f]
+                corr = trial[:, f] - (gt[f] / np.maximum(_dot(gf, gf), 1e-300)) * gf
+                g2, grad2 = ev(corr, s.pid[f])
+                n_evals += f.size * per_point
+                t2 = _dot(corr, corr)
+                m0 = s.merit0[f]
+                good = ((0.5 * t2 + s.c[f] * np.abs(g2) <= m0 + 1e-12 * (1.0 + m0))
+                        & np.isfinite(g2 + grad2.sum(axis=0)))
+                fa = f[good]
+                trial[:, fa], gt[fa], grt[:, fa], tt[fa] = corr[:, good], g2[good], grad2[:, good], t2[good]
+                ok[fa], rejected[fa] = True, False
+            if rejected.any():
+                # the others backtrack to the minimum of the quadratic through the merit at 0 (value, slope) and
+                # at the rejected step (the full step's after a rejected correction), within [0.1, 0.5] of it
+                t1 = s.step
+                curv = (merit - s.merit0 - s.slope * t1) / (t1 * t1)
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    t_star = np.where(curv > 0.0, -s.slope / (2.0 * curv), 0.5 * t1)
+                s.step = np.where(rejected, np.clip(t_star, 0.1 * t1, 0.5 * t1), s.step)
+                s.tries = s.tries + rejected
         # accepted steps move to their trial point; convergence is judged there
         un_new = np.sqrt(tt)
         still = np.abs(un_new - np.sqrt(_dot(s.u, s.u))) <= tol_beta * np.maximum(1.0, un_new)
@@ -284,7 +283,9 @@ def form(
         conv = ok & on_surface & ((perp2 <= (tol_direction * np.maximum(1.0, np.abs(gu) * inv_gn)) ** 2)
                                   | (still & s.still))
         # not reached: beyond the cap, still on the mean point's side, and the linearised surface farther still
-        cap = ok & ~conv & (un_new >= beta_cap) & (gt * s.side > 0.0) & (np.abs(gu - gt) * inv_gn >= beta_cap)
+        cap = ok & ~conv & (un_new >= beta_cap)
+        if cap.any():
+            cap &= (gt * s.side > 0.0) & (np.abs(gu - gt) * inv_gn >= beta_cap)
         step_u, step_grad = trial - s.u, grt - s.grad
         if ok.all():
             s.u, s.g, s.grad, s.still = trial, gt, grt, still
@@ -296,9 +297,12 @@ def form(
             failed[s.pid[bad]] = True
         done = conv | cap | bad | (ok & (s.it >= max_iter))
         if ok.any():  # the accepted steps learn curvature (SR1, or the differences above)
-            h = _sr1_update(s.hess, step_u, step_grad)
-            if slow.size:
-                h[:, :, slow] = h_fd
+            if slow.size == m_act:
+                h = h_fd
+            else:
+                h = _sr1_update(s.hess, step_u, step_grad)
+                if slow.size:
+                    h[:, :, slow] = h_fd
             s.hess = h if ok.all() else np.where(ok, h, s.hess)
         s.moved = ok
         if done.any():
@@ -334,6 +338,7 @@ def form(
 #: a problem still iterating after this many steps takes its curvature from gradient differences of HESS_STEP in u
 SLOW_ITERATIONS = 6
 HESS_STEP = 1e-5
+_NONE = np.zeros(0, int)
 MAX_STRETCH, MIN_TRUST = 2.0, 0.3  # an SQP step longer than 2 |HL-RF step| + 0.3 is replaced by the HL-RF step
 
 
@@ -358,11 +363,11 @@ def _plan(s: _Active, mask: np.ndarray | None, radius: float, first: bool = Fals
     if mask is None:
         m = s.pid.size
         s.d, s.c, s.merit0, s.slope = d, c, merit0, slope
-        s.step, s.tries, s.soc = np.ones(m), np.zeros(m, int), np.zeros(m, bool)
+        s.step, s.tries = np.ones(m), np.zeros(m, int)
     else:
         s.d, s.c, s.merit0 = np.where(mask, d, s.d), np.where(mask, c, s.c), np.where(mask, merit0, s.merit0)
         s.slope = np.where(mask, slope, s.slope)
-        s.step, s.tries, s.soc = np.where(mask, 1.0, s.step), np.where(mask, 0, s.tries), s.soc & ~mask
+        s.step, s.tries = np.where(mask, 1.0, s.step), np.where(mask, 0, s.tries)
         flat &= mask
     return flat
 
@@ -537,7 +542,8 @@ def bivariate_normal_cdf(a: np.ndarray, b: np.ndarray, rho: np.ndarray) -> np.nd
     with np.errstate(over="ignore", under="ignore"):
         expo = ((2.0 * a * b)[..., None] * st - (a * a + b * b)[..., None]) / (2.0 * (1.0 - st * st))
         integral = top * (np.exp(expo) @ _GL_W) * (0.25 / np.pi)
-    return np.clip(ndtr(a) * ndtr(b) + integral, 0.0, np.minimum(ndtr(a), ndtr(b)))
+    pa, pb = ndtr(a), ndtr(b)
+    return np.clip(pa * pb + integral, 0.0, np.minimum(pa, pb))
 
 
 @dataclass(frozen=True)
