@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 19427964102
+    nanoseconds: 19887984458
   starting_time:
-    nanoseconds_since_epoch: 1797292625501164239
-  message_count: 195
+    nanoseconds_since_epoch: 1797294049260281151
+  message_count: 200
   topics_with_message_count:
   - topic_metadata:
       name: /diagnostics
@@ -27,45 +27,8 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: volatile
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 77
-  - topic_metadata:
-      name: /gust_front/risk
-      type: windsafe_msgs/msg/RiskAssessment
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: volatile
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_0dfeffde58a86f8078f01f9711bf8597c986c4225433e6e2bce879e0c8824bb1
-    message_count: 38
+    message_count: 80
   - topic_metadata:
       name: /gust_front/advisory
       type: windsafe_msgs/msg/SpeedAdvisory
@@ -109,7 +72,29 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_520397d56c015f7d667bd13ecfe5d568d795a6d5dc072e91fc88a69703b12a87
-    message_count: 38
+    message_count: 39
+  - topic_metadata:
+      name: /gust_front/risk
+      type: windsafe_msgs/msg/RiskAssessment
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_0dfeffde58a86f8078f01f9711bf8597c986c4225433e6e2bce879e0c8824bb1
+    message_count: 39
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -117,9 +102,9 @@ rosbag2_bagfile_information:
   files:
   - path: gust_front_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797292625501164239
+      nanoseconds_since_epoch: 1797294049260281151
     duration:
-      nanoseconds: 19427964102
-    message_count: 195
+      nanoseconds: 19887984458
+    message_count: 200
   custom_data: null
   ros_distro: jazzy
