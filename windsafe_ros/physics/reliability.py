@@ -161,7 +161,8 @@ def form(
     make a descent, is the HL-RF step); an Armijo-type backtracking on the merit 1/2|u|^2 + c|g| (improved
     HL-RF, Zhang & Der Kiureghian 1995) guards every step. Gradients: forward differences of ``fd_step`` in u,
     or, with ``gradient=True``, the limit state's own: it is then ``limit_state(x (n, n_var), idx) -> (g (n,),
-    dg/dx (n, n_var))`` and one point per problem and round is evaluated.
+    dg/dx (n, n_var))`` (x may be a transposed view) and one point per problem and round is evaluated, plus the
+    corrections and curvature points below.
     mean, sd: (n, n_var) per-problem normal parameters; lower: (n_var,) truncation bounds (-inf = none).
     Converged when |g|/|grad g| (the linearised distance to g = 0) <= ``tol`` and either the distance of u from
     the line of the normal <= ``tol_direction`` max(1, |beta|), or |u| changed by <= ``tol_beta`` max(1, |beta|)
@@ -229,7 +230,8 @@ def form(
         slow = np.flatnonzero(s.it >= SLOW_ITERATIONS) if gradient and round_ >= SLOW_ITERATIONS else _NONE
         if slow.size:
             # a problem still going after SLOW_ITERATIONS steps takes its curvature from differences of the
-            # analytic gradient at n_var more points (in the same call) instead of the SR1 estimate
+            # analytic gradient at n_var more points (in the same call) instead of the SR1 estimate; if its full
+            # step is replaced by the correction below, this curvature from the nearby full step is kept
             ts = trial[:, slow]
             pts = np.concatenate([trial] + [ts + HESS_STEP * e[:, None] for e in np.eye(n_var)], axis=1)
             g_all, gr_all = ev(pts, np.concatenate([s.pid] + [s.pid[slow]] * n_var))
