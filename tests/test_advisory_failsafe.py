@@ -11,7 +11,7 @@ from windsafe_msgs.msg import VehicleAdvice, WindObservation
 
 from windsafe_ros.advisory.advisor import Advisor
 from windsafe_ros.advisory.config import QUALITY_INVALID_MASK, AdvisoryConfig
-from windsafe_ros.advisory.inputs import InvalidInput, candidates_from_assessment
+from windsafe_ros.advisory.inputs import InvalidInput, candidates_from_assessment, wind_problem
 from windsafe_ros.advisory.log import ChangeLog, read_log
 from windsafe_ros.advisory.policy import (
     LEVEL_ADVISORY,
@@ -23,6 +23,7 @@ from windsafe_ros.advisory.policy import (
 from windsafe_ros.advisory.signs import load_templates
 from windsafe_ros.advisory.synthetic import LADDER_KMH, assessment_msg, make_candidates
 from windsafe_ros.errors import ConfigError
+from windsafe_ros.ingest.core import observation_problem
 
 LORRY, CAR = "high_sided_lorry_laden", "car"
 
@@ -107,6 +108,24 @@ def test_before_any_data_configured_classes_are_unknown_with_fallback():
     assert len(adv.table) == 4 and all(a.level == LEVEL_UNKNOWN for a in adv.table)
     assert entry(adv.table).max_speed_kmh == 40.0 and math.isnan(entry(adv.table, CAR).max_speed_kmh)
     assert entry(adv.table, CAR).sign_text == "CAUTION — WIND DATA UNAVAILABLE"
+
+
+@pytest.mark.parametrize("field, value", [
+    ("wind_speed_mps", math.nan), ("wind_speed_mps", -4.0), ("gust_speed_mps", math.inf),
+    ("wind_speed_sd_mps", -0.1), ("wind_from_sd_deg", math.nan), ("wind_from_deg", 400.0), ("wind_from_deg", -1.0),
+    ("sensor_height_m", 0.0),
+])
+def test_wind_the_risk_node_rejects_makes_the_advice_unknown(field, value):
+    # one check of an observation's numbers (ingest.core.observation_problem) serves the risk node, which drops
+    # the message, and the advisory, which goes unknown on it: neither can accept what the other refuses
+    good = dict(wind_speed_mps=12.0, gust_speed_mps=18.0, wind_speed_sd_mps=2.0, wind_from_deg=270.0,
+                wind_from_sd_deg=10.0, sensor_height_m=10.0)
+    assert wind_problem(WindObservation(**good)) is None and observation_problem(WindObservation(**good)) is None
+    bad = WindObservation(**{**good, field: value})
+    assert field in observation_problem(bad)
+    assert field in wind_problem(bad)
+    stale = WindObservation(**good, quality=WindObservation.QUALITY_STALE)
+    assert "quality" in wind_problem(stale) and observation_problem(stale) is None  # the bits are the caller's
 
 
 def test_wind_problem_holds_until_a_newer_assessment():

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from windsafe_ros.advisory.config import QUALITY_INVALID_MASK
+from windsafe_ros.ingest.core import observation_problem
 
 MODES = ("rollover", "sideslip", "rotation")  # index m <-> VehicleRisk.MODE_* = m + 1
 
@@ -103,11 +104,10 @@ def candidates_from_assessment(msg: Any, stamp_s: float) -> Candidates:
 
 
 def wind_problem(msg: Any) -> str | None:
-    """Why a WindObservation makes the advice unknown (invalid quality bits, NaN speed/direction), or None."""
+    """Why a WindObservation makes the advice unknown (invalid quality bits, or numbers that cannot be used:
+    `ingest.core.observation_problem`, the risk node's check), or None."""
     quality = int(msg.quality)
     if quality & QUALITY_INVALID_MASK:
         return f"wind quality 0x{quality:x} has invalid bits 0x{quality & QUALITY_INVALID_MASK:x}"
-    for name in ("wind_speed_mps", "gust_speed_mps", "wind_from_deg", "wind_speed_sd_mps", "wind_from_sd_deg"):
-        if math.isnan(float(getattr(msg, name))):
-            return f"NaN in wind {name}"
-    return None
+    problem = observation_problem(msg)
+    return None if problem is None else f"wind {problem}"

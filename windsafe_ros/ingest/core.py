@@ -58,6 +58,20 @@ BIT_NAMES = {
 }
 
 
+def observation_problem(msg) -> str | None:
+    """Why a WindObservation's numbers cannot be used whatever its quality bits say (NaN, infinite or negative speeds
+    and spreads, wind direction outside [0, 360), sensor height <= 0), or None. Duck-typed on the message fields; the
+    risk node rejects such a message and the advisory goes unknown on it."""
+    for name in ("wind_speed_mps", "gust_speed_mps", "wind_speed_sd_mps", "wind_from_sd_deg", "sensor_height_m"):
+        v = float(getattr(msg, name))
+        if not (math.isfinite(v) and v >= 0.0):
+            return f"{name} = {v} is not a finite non-negative number"
+    if not (math.isfinite(msg.wind_from_deg) and 0.0 <= msg.wind_from_deg < 360.0):
+        return f"wind_from_deg = {msg.wind_from_deg} is not in [0, 360)"
+    if msg.sensor_height_m <= 0.0:
+        return f"sensor_height_m = {msg.sensor_height_m} must be > 0"
+    return None
+
 @dataclass(frozen=True)
 class StationConfig:
     """Window, publishing and QC settings of one station."""

@@ -16,6 +16,7 @@ import numpy as np
 from windsafe_msgs.msg import RiskAssessment, VehicleRisk, WindObservation
 
 from windsafe_ros.errors import ConfigError
+from windsafe_ros.ingest.core import observation_problem
 from windsafe_ros.nodes.common import ERROR, OK, WARN, Param, WindsafeNode
 from windsafe_ros.nodes.qos import RISK_QOS, WIND_QOS
 from windsafe_ros.physics import assess as A
@@ -24,19 +25,6 @@ from windsafe_ros.physics.limit_states import MODES
 from windsafe_ros.physics.vehicles import load_catalogue
 
 _MODE_CODES = (VehicleRisk.MODE_ROLLOVER, VehicleRisk.MODE_SIDESLIP, VehicleRisk.MODE_ROTATION)
-
-
-def wind_problem(msg: WindObservation) -> str | None:
-    """Why a WindObservation with valid quality cannot be used (malformed numbers), or None."""
-    for name in ("wind_speed_mps", "gust_speed_mps", "wind_speed_sd_mps", "wind_from_sd_deg", "sensor_height_m"):
-        v = float(getattr(msg, name))
-        if not (math.isfinite(v) and v >= 0.0):
-            return f"{name} = {v} is not a finite non-negative number"
-    if not (math.isfinite(msg.wind_from_deg) and 0.0 <= msg.wind_from_deg < 360.0):
-        return f"wind_from_deg = {msg.wind_from_deg} is not in [0, 360)"
-    if msg.sensor_height_m <= 0.0:
-        return f"sensor_height_m = {msg.sensor_height_m} must be > 0"
-    return None
 
 
 class RiskNode(WindsafeNode):
@@ -115,7 +103,7 @@ class RiskNode(WindsafeNode):
         """Assess one observation; never raises (bad input is counted and reported)."""
         try:
             invalid = int(msg.quality) & WindObservation.QUALITY_INVALID_MASK
-            problem = None if invalid else wind_problem(msg)
+            problem = None if invalid else observation_problem(msg)
             if problem:
                 self.diag.count("rejected_messages")
                 self.diag.update(WARN, f"rejected wind observation: {problem}")
