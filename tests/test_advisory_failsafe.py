@@ -10,7 +10,7 @@ import pytest
 from windsafe_msgs.msg import VehicleAdvice, WindObservation
 
 from windsafe_ros.advisory.advisor import Advisor
-from windsafe_ros.advisory.config import QUALITY_INVALID_MASK, AdvisoryConfig
+from windsafe_ros.advisory.config import AdvisoryConfig
 from windsafe_ros.advisory.inputs import InvalidInput, candidates_from_assessment, wind_problem
 from windsafe_ros.advisory.log import ChangeLog, read_log
 from windsafe_ros.advisory.policy import (
@@ -23,7 +23,7 @@ from windsafe_ros.advisory.policy import (
 from windsafe_ros.advisory.signs import load_templates
 from windsafe_ros.advisory.synthetic import LADDER_KMH, assessment_msg, make_candidates
 from windsafe_ros.errors import ConfigError
-from windsafe_ros.ingest.core import observation_problem
+from windsafe_ros.ingest.core import QUALITY_INVALID_MASK, observation_problem
 
 LORRY, CAR = "high_sided_lorry_laden", "car"
 

@@ -11,9 +11,6 @@ import numpy as np
 
 from windsafe_ros.errors import ConfigError
 
-#: WindObservation.QUALITY_INVALID_MASK (STALE | STUCK | INSUFFICIENT); a test checks it against msgs.
-QUALITY_INVALID_MASK = 265
-
 #: Default vulnerable classes (fnmatch patterns): the classes that get the fail-safe fallback when data are unknown.
 DEFAULT_VULNERABLE = ("high_sided_*", "articulated_*", "*van*", "bus*", "coach*", "motorhome*", "*caravan*",
                       "*trailer*", "motorcycle*")

@@ -13,8 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from windsafe_ros.advisory.config import QUALITY_INVALID_MASK
-from windsafe_ros.ingest.core import observation_problem
+from windsafe_ros.ingest.core import QUALITY_INVALID_MASK, observation_problem
 
 MODES = ("rollover", "sideslip", "rotation")  # index m <-> VehicleRisk.MODE_* = m + 1
 
