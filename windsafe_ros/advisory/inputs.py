@@ -57,12 +57,20 @@ class Candidates:
         return len(self.classes), len(self.directions), len(self.speeds_kmh)
 
 
+def _invalid_bits(quality: int) -> str | None:
+    """Why a wind quality field makes the data unusable (any QUALITY_INVALID_MASK bit), or None."""
+    if quality & QUALITY_INVALID_MASK:
+        return f"wind quality 0x{quality:x} has invalid bits 0x{quality & QUALITY_INVALID_MASK:x}"
+    return None
+
+
 def candidates_from_assessment(msg: Any, stamp_s: float) -> Candidates:
     """Arrays of a RiskAssessment's candidates; InvalidInput when the wind is invalid, a value is NaN or the
     candidate grid is not class-major x direction x ascending candidate_speeds_kmh (CONTRACT.md)."""
     quality = int(msg.wind_quality)
-    if quality & QUALITY_INVALID_MASK:
-        raise InvalidInput(f"wind quality 0x{quality:x} has invalid bits 0x{quality & QUALITY_INVALID_MASK:x}")
+    bits = _invalid_bits(quality)
+    if bits:
+        raise InvalidInput(bits)
     scalars = {name: float(getattr(msg, name)) for name in _ASSESSMENT_FLOATS}
     bad = [name for name, v in scalars.items() if math.isnan(v)]
     if bad:
@@ -105,8 +113,8 @@ def candidates_from_assessment(msg: Any, stamp_s: float) -> Candidates:
 def wind_problem(msg: Any) -> str | None:
     """Why a WindObservation makes the advice unknown (invalid quality bits, or numbers that cannot be used:
     `ingest.core.observation_problem`, the risk node's check), or None."""
-    quality = int(msg.quality)
-    if quality & QUALITY_INVALID_MASK:
-        return f"wind quality 0x{quality:x} has invalid bits 0x{quality & QUALITY_INVALID_MASK:x}"
+    bits = _invalid_bits(int(msg.quality))
+    if bits:
+        return bits
     problem = observation_problem(msg)
     return None if problem is None else f"wind {problem}"
