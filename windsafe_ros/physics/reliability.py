@@ -54,6 +54,11 @@ def _truncated_z(u: np.ndarray, cut: np.ndarray) -> np.ndarray:
     return np.where(upper, -z, z)
 
 
+def _truncated_dzdu(z: np.ndarray, u: np.ndarray, cut: np.ndarray) -> np.ndarray:
+    """dz/du of `_truncated_z` at (u, z): (1 - cut) phi(u) / phi(z)."""
+    return (1.0 - cut) * np.exp(0.5 * (z * z - u * u))
+
+
 def to_physical(u: np.ndarray, mean: np.ndarray, sd: np.ndarray, lower: np.ndarray, *, jacobian: bool = False):
     """Standard normal u -> physical x, normal N(mean, sd) truncated below at ``lower`` (-inf = plain normal).
 
@@ -71,7 +76,7 @@ def to_physical(u: np.ndarray, mean: np.ndarray, sd: np.ndarray, lower: np.ndarr
         z = _truncated_z(uu, a)
         x[..., j] = m + s * z
         if jacobian:
-            dxdu[..., j] = s * (1.0 - a) * np.exp(0.5 * (z * z - uu * uu))
+            dxdu[..., j] = s * _truncated_dzdu(z, uu, a)
     return (x, dxdu) if jacobian else x
 
 
@@ -110,7 +115,7 @@ def _evaluator(limit_state, mean, sd, lower, gradient, fd_step):
             a = np.take(cut[k], pid)
             z = _truncated_z(u[j], a)
             x[j] = m[j] + dxdu[j] * z
-            dxdu[j] *= (1.0 - a) * np.exp(0.5 * (z * z - u[j] * u[j]))
+            dxdu[j] *= _truncated_dzdu(z, u[j], a)
         g, dgdx = limit_state(x.T, pid)
         return g, dgdx.T * dxdu
     return analytic
