@@ -89,15 +89,6 @@ def prepare_fleet(
     return Fleet(vehicles, VehicleBatch.from_vehicles(vehicles, exposure), exposure)
 
 
-def _clip_speeds(x: np.ndarray) -> np.ndarray:
-    """U and R clipped at 0 (a normal variable may sample below); the angle is left as is: an angle past 0 or
-    180 deg is the mirrored wind, which the margins handle themselves (even and 360-periodic in the angle)."""
-    x = np.array(x, dtype=float)
-    np.maximum(x[..., 0], 0.0, out=x[..., 0])
-    np.maximum(x[..., 3], 0.0, out=x[..., 3])
-    return x
-
-
 def component_limit_state(fleet: Fleet, per_class: int, eta_limit: float = 1.0) -> reliability.LimitState:
     """A limit state over problems laid out class-major, ``per_class`` per class, limit state COMPONENTS[idx % 4].
 
@@ -110,7 +101,7 @@ def component_limit_state(fleet: Fleet, per_class: int, eta_limit: float = 1.0) 
     def g(x: np.ndarray, idx: np.ndarray) -> np.ndarray:
         row = (idx // per_class) * n_comp + idx % n_comp
         k = x.shape[1]
-        out = component_margins_flat(tables, np.repeat(row, k), _clip_speeds(x).reshape(-1, x.shape[-1]))
+        out = component_margins_flat(tables, np.repeat(row, k), x.reshape(-1, x.shape[-1]), clip_speeds=True)
         return out.reshape(idx.size, k)
 
     return g
@@ -127,12 +118,12 @@ def margin_limit_state(fleet: Fleet, per_class: int, eta_limit: float = 1.0) -> 
         mode = idx % n_modes
         row = (idx // per_class) * n_comp + np.minimum(mode, 2)
         k = x.shape[1]
-        xx = _clip_speeds(x).reshape(-1, x.shape[-1])
-        out = component_margins_flat(tables, np.repeat(row, k), xx).reshape(idx.size, k)
+        xx = x.reshape(-1, x.shape[-1])
+        out = component_margins_flat(tables, np.repeat(row, k), xx, clip_speeds=True).reshape(idx.size, k)
         rot = mode == 2
         if rot.any():
             rear = component_margins_flat(tables, np.repeat(row[rot] + 1, k), xx.reshape(idx.size, k, -1)[rot]
-                                          .reshape(-1, x.shape[-1])).reshape(-1, k)
+                                          .reshape(-1, x.shape[-1]), clip_speeds=True).reshape(-1, k)
             out[rot] = np.minimum(out[rot], rear)
         return out
 

@@ -202,7 +202,8 @@ def component_margins_flat(tables: ComponentTables, row: np.ndarray, x: np.ndarr
     row (n,) = class index * 4 + index into COMPONENTS; x (n, 5) = U (m/s, >= 0 for the gradient), relative
     angle (deg), mu, R (km/h), e. Returns g (n,), or (g, dg/dx (n, 5)) with the chain rule through V, psi and the
     cubic yaw cells worked by hand (module docstring, `component_tables`): one pass, no finite differences.
-    ``clip_speeds``: U and R below 0 count as 0 (a sampled normal variable), with zero slope there.
+    ``clip_speeds``: U and R below 0 count as 0 (a sampled normal variable), with zero slope there; an angle
+    needs no folding (the margins are even and 360-periodic in it).
     """
     xt = x.T
     u, ang, mu, r_kmh, e = xt[0], xt[1], xt[2], xt[3], xt[4]
