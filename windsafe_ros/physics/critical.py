@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from windsafe_ros.physics.limit_states import COMPONENTS, component_margins_flat, component_tables
+from windsafe_ros.physics.limit_states import COMPONENTS, component_margins_flat, component_points, component_tables
 from windsafe_ros.physics.vehicles import VehicleBatch
 
 SCAN_POINTS = 21
@@ -29,17 +29,8 @@ def critical_wind_speed(batch: VehicleBatch, relative_angle_deg, vehicle_speed_k
     input is NaN (never a reassuring +inf for bad data). Solved per limit state of COMPONENTS (one row each in
     `component_margins_flat`); rotation's is the lower of the front- and rear-axle critical speeds.
     """
-    args = [np.asarray(x, dtype=float) for x in (relative_angle_deg, vehicle_speed_kmh, friction, camber)]
-    nd = max(1, *(a.ndim for a in args))
-    shape = np.broadcast_shapes((batch.n_class,) + (1,) * (nd - 1), *(a.shape for a in args))
+    shape, row, x = component_points(batch, (0.0, relative_angle_deg, friction, vehicle_speed_kmh, camber))
     n_comp = len(COMPONENTS)
-    x = np.empty(shape + (n_comp, 5))
-    x[..., 0] = 0.0
-    beta, r, mu, e = (a[..., None] if a.ndim else a for a in args)
-    x[..., 1], x[..., 2], x[..., 3], x[..., 4] = beta, mu, r, e  # VARIABLES order: U, angle, mu, R, e
-    x = x.reshape(-1, 5)
-    cls = np.broadcast_to(np.arange(batch.n_class).reshape((batch.n_class,) + (1,) * (len(shape) - 1)), shape)
-    row = (cls[..., None] * n_comp + np.arange(n_comp)).reshape(-1)
     tables = component_tables(batch, eta_limit)
 
     def g(u, rows=row, base=x):  # margins of every (point, component) row at its own U

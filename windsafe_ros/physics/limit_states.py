@@ -254,15 +254,20 @@ def component_margins_flat(tables: ComponentTables, row: np.ndarray, x: np.ndarr
     return g, grad.T
 
 
-def _flat_inputs(batch: VehicleBatch, inputs) -> tuple[tuple[int, ...], np.ndarray]:
-    """Broadcast the margins inputs against the class axis and flatten them to (points, 5) rows."""
+def component_points(batch: VehicleBatch, inputs) -> tuple[tuple[int, ...], np.ndarray, np.ndarray]:
+    """The rows of `component_margins_flat` for every point and limit state of COMPONENTS: (shape, row (n*4,),
+    x (n*4, 5)), inputs broadcast against the class axis (shape = the broadcast shape), point-major."""
     arrays = [np.asarray(v, dtype=float) for v in inputs]
     nd = max(1, *(v.ndim for v in arrays))
     shape = np.broadcast_shapes((batch.n_class,) + (1,) * (nd - 1), *(v.shape for v in arrays))
     x = np.empty(shape + (5,))
     for j, v in enumerate(arrays):
         x[..., j] = v
-    return shape, x.reshape(-1, 5)
+    x = x.reshape(-1, 5)
+    n_comp = len(COMPONENTS)
+    cls = np.repeat(np.arange(batch.n_class), x.shape[0] // batch.n_class)
+    row = (cls[:, None] * n_comp + np.arange(n_comp)).reshape(-1)
+    return shape, row, np.repeat(x, n_comp, axis=0)
 
 
 def component_margins(batch: VehicleBatch, wind_speed_mps, relative_angle_deg, friction, vehicle_speed_kmh, camber,
@@ -270,13 +275,8 @@ def component_margins(batch: VehicleBatch, wind_speed_mps, relative_angle_deg, f
     """Margins of the four limit states of COMPONENTS (rotation split into its two axles), shape
     broadcast(inputs) + (4,), same inputs and units as `margins`; the axle margins are (mu N_f - hypot(Y_f, X_f))/W
     and (mu N_r - hypot(Y_r, X_r))/W, whose failure domains' union is the rotation mode."""
-    shape, x = _flat_inputs(batch, (wind_speed_mps, relative_angle_deg, friction, vehicle_speed_kmh, camber))
-    n_pts = x.shape[0]
-    per_class = n_pts // batch.n_class
-    cls = np.repeat(np.arange(batch.n_class), per_class)
-    row = (cls[:, None] * 4 + np.arange(4)).reshape(-1)
-    g = component_margins_flat(component_tables(batch, eta_limit), row, np.repeat(x, 4, axis=0))
-    return g.reshape(shape + (4,))
+    shape, row, x = component_points(batch, (wind_speed_mps, relative_angle_deg, friction, vehicle_speed_kmh, camber))
+    return component_margins_flat(component_tables(batch, eta_limit), row, x).reshape(shape + (len(COMPONENTS),))
 
 
 def margins(batch: VehicleBatch, wind_speed_mps, relative_angle_deg, friction, vehicle_speed_kmh, camber,
