@@ -94,7 +94,7 @@ def node_stages(items: list, cfg: AdvisoryConfig) -> dict[str, np.ndarray]:
     # the reference for a flat interface: the same numbers (every candidate's floats and its modes' three) as one
     # float64[] (std_msgs/Float64MultiArray), deserialised the same way
     probe = deserialize_message(wire[0], RiskAssessment)
-    n_numbers = len(probe.candidates) * (8 + 3 * len(probe.candidates[0].modes))
+    n_numbers = len(probe.candidate_system_beta) * (8 + 3 * len(probe.candidate_modes))
     flat = serialize_message(Float64MultiArray(data=np.linspace(0.0, 1.0, n_numbers).tolist()))
     key = Key("bench", bytes(range(32)))
     advisor = Advisor(cfg)

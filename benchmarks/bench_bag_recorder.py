@@ -1,7 +1,7 @@
 """Recorder throughput: RiskAssessment-sized messages from another process, counted in the bag.
 
-A publisher process sends N serialized RiskAssessment messages of the size the risk node publishes (2 classes x
-2 directions risks, x 9 candidate speeds candidates) on RISK_QOS at a paced target rate; `windsafe record`
+A publisher process sends N serialized RiskAssessment messages shaped like the risk node's (2 classes x
+2 directions risks, x 9 candidate speeds x 3 modes candidates) on RISK_QOS at a paced target rate; `windsafe record`
 records them; after SIGINT the bag is counted. Loss = N - count. Also printed: the publish-to-receive latency
 (bag log time minus publish time), median and p99, and the rate actually achieved by the publisher.
 Target (issue 6): >= 5,000 messages/s without loss. Run: .venv/bin/python benchmarks/bench_bag_recorder.py
@@ -26,27 +26,16 @@ PUBLISHER = textwrap.dedent("""
     import rclpy
     from rclpy.duration import Duration
     from rclpy.serialization import serialize_message
-    from windsafe_msgs.msg import ModeRisk, RiskAssessment, VehicleRisk
+    from windsafe_msgs.msg import RiskAssessment
     from windsafe_ros.nodes.qos import RISK_QOS
     n, rate = int(sys.argv[1]), float(sys.argv[2])
     rclpy.init(); node = rclpy.create_node("bench_risk_pub", namespace="/bench")
     pub = node.create_publisher(RiskAssessment, "risk", RISK_QOS)
-    def vr(c, d, v):
-        return VehicleRisk(vehicle_class=c, direction=d, travel_bearing_deg=350.0, vehicle_speed_kmh=v,
-                           relative_wind_angle_deg=87.0, yaw_angle_deg=40.0, effective_air_speed_mps=30.0,
-                           modes=[ModeRisk(name="rollover", code=1, critical_wind_speed_mps=28.0, beta=2.1,
-                                           probability=0.02),
-                                  ModeRisk(name="sideslip", code=2, critical_wind_speed_mps=math.inf, beta=5.0,
-                                           probability=1e-7),
-                                  ModeRisk(name="rotation", code=3, critical_wind_speed_mps=35.0, beta=3.0,
-                                           probability=1e-3)],
-                           governing_mode=1, system_beta=2.0, system_probability=0.023)
-    classes, dirs, speeds = ["high_sided_lorry_laden", "car"], ["northbound", "southbound"], \
-        [20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0]
-    msg = RiskAssessment(station_id="bench", road_id="A9_bridge", wind_speed_mps=18.0, surface_state="wet",
-                         exposure="flat", risks=[vr(c, d, 80.0) for c in classes for d in dirs],
-                         candidate_speeds_kmh=speeds,
-                         candidates=[vr(c, d, v) for c in classes for d in dirs for v in speeds])
+    sys.path.insert(0, sys.argv[3])  # the hand-built assessment is a test fixture (tests/synthetic.py)
+    from tests.synthetic import assessment_msg, make_candidates
+    msg = assessment_msg(make_candidates(
+        [2.1, 5.0, 3.0], [28.0, math.inf, 35.0], classes=("high_sided_lorry_laden", "car"),
+        speeds_kmh=(20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0)), station_id="bench")
     data = serialize_message(msg)
     print(f"size {len(data)}", flush=True)
     while pub.get_subscription_count() < 1:
@@ -71,7 +60,8 @@ def run(n: int, rate: float, env: dict[str, str], tmp: Path) -> dict:
     bag = tmp / f"bench_rec_{int(rate)}"
     rec = subprocess.Popen([sys.executable, "-m", "windsafe_ros", "record", "-o", str(bag), "--namespace", "/bench",
                             "--topics", "risk"], env=env, stderr=subprocess.PIPE, text=True)
-    pub = subprocess.run([sys.executable, "-c", PUBLISHER, str(n), str(rate)], env=env, capture_output=True,
+    root = str(Path(__file__).resolve().parents[1])
+    pub = subprocess.run([sys.executable, "-c", PUBLISHER, str(n), str(rate), root], env=env, capture_output=True,
                          text=True, timeout=600)
     rec.send_signal(signal.SIGINT)
     rec.wait(timeout=60)

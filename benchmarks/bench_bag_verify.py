@@ -1,7 +1,7 @@
 """Integrity-check throughput: `bag info`'s file check (every record and CRC) and `bag verify` (plus decoding).
 
-Writes a bag of N RiskAssessment messages of the size the risk node publishes (about 7 kB, 2 classes x 2
-directions x 9 candidate speeds) with the recorder's defaults (zstd, 768 KiB chunks), then times, over several
+Writes a bag of N RiskAssessment messages of the size the risk node publishes (2 classes x 2 directions x 9
+candidate speeds x 3 modes) with the recorder's defaults (zstd, 768 KiB chunks), then times, over several
 repeats, the sequential check of the file (what `bag info` and `replay` do before anything else) and the full
 verify (check + every message deserialized with the bag's schema). Prints medians and the spread (min..max) in
 MB/s of message data and messages/s.
@@ -13,27 +13,25 @@ from __future__ import annotations
 import argparse
 import math
 import statistics
+import sys
 import tempfile
 import time
 from pathlib import Path
 
 import record
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the hand-built inputs are test fixtures (tests/)
+
 
 def risk_bytes() -> bytes:
-    """One serialized RiskAssessment shaped like the risk node's."""
+    """One serialized RiskAssessment shaped like the risk node's (tests/synthetic.py builds it)."""
     from rclpy.serialization import serialize_message
-    from windsafe_msgs.msg import RiskAssessment, VehicleRisk
 
-    def vr(c: str, d: str, v: float) -> VehicleRisk:
-        return VehicleRisk(vehicle_class=c, direction=d, vehicle_speed_kmh=v, rollover_critical_wind_speed_mps=28.0,
-                           rollover_beta=2.1, sideslip_critical_wind_speed_mps=math.inf, system_beta=2.0)
+    from tests.synthetic import assessment_msg, make_candidates
 
-    classes, dirs, speeds = ["high_sided_lorry_laden", "car"], ["northbound", "southbound"], \
-        [20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0]
-    return serialize_message(RiskAssessment(
-        station_id="bench", risks=[vr(c, d, 80.0) for c in classes for d in dirs], candidate_speeds_kmh=speeds,
-        candidates=[vr(c, d, v) for c in classes for d in dirs for v in speeds]))
+    return serialize_message(assessment_msg(make_candidates(
+        [2.1, 5.0, 3.0], [28.0, math.inf, 35.0], classes=("high_sided_lorry_laden", "car"),
+        speeds_kmh=(20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0)), station_id="bench"))
 
 
 def main() -> int:

@@ -59,7 +59,7 @@ def main() -> int:
         fleet=site.fleet, candidates_kmh=site.candidates_kmh, bearings_deg=site.bearings_deg,
         speeds_kmh=site.speeds_kmh, solve_ms_max=0.0,
         diag=SimpleNamespace(update=lambda *a, **k: None, count=lambda *a, **k: None))
-    station._rows = lambda t: RiskNode._rows(station, t)
+    station._risks = lambda *a: RiskNode._risks(station, *a)
     surface = Surface("wet", 0.5, 0.05, "parameter", "wet")
     advisor = Advisor(policy_config({}))
     rng = np.random.default_rng(0)

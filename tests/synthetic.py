@@ -35,6 +35,18 @@ def make_candidates(beta: np.ndarray, critical_mps: np.ndarray | float = np.inf,
                       critical_mps=crit, gust_mps=float(gust_mps), inputs={"gust_speed_mps": float(gust_mps)})
 
 
+def candidate_arrays(msg: Any) -> dict[str, np.ndarray]:
+    """A RiskAssessment's flat candidate arrays by their documented layout (RiskAssessment.msg): the `candidate_`
+    fields without that prefix, shaped (len(risks), n_speed, n_mode) or, per speed, (len(risks), n_speed)."""
+    n_risk, n_speed, n_mode = len(msg.risks), len(msg.candidate_speeds_kmh), len(msg.candidate_modes)
+    out = {}
+    for field in ("critical_wind_speed_mps", "beta", "probability"):
+        out[field] = np.asarray(getattr(msg, f"candidate_{field}"), dtype=float).reshape(n_risk, n_speed, n_mode)
+    for field in ("yaw_angle_deg", "effective_air_speed_mps", "governing_mode", "system_beta", "system_probability"):
+        out[field] = np.asarray(getattr(msg, f"candidate_{field}"), dtype=float).reshape(n_risk, n_speed)
+    return out
+
+
 def assessment_msg(c: Candidates, *, wind_quality: int = 0, wind_speed_mps: float | None = None,
                    wind_from_deg: float = 260.0, station_id: str = "test_station") -> Any:
     """A windsafe_msgs/RiskAssessment carrying the candidates of `c` (stamp = c.stamp_s)."""
@@ -53,22 +65,30 @@ def assessment_msg(c: Candidates, *, wind_quality: int = 0, wind_speed_mps: floa
     msg.camber, msg.camber_sd = 0.02, 0.005
     msg.exposure, msg.critical_wind_speed_cap_mps = "flat", 80.0
     msg.candidate_speeds_kmh = [float(s) for s in c.speeds_kmh]
-    cands, risks = [], []
+    risks = []
     for i, cls in enumerate(c.classes):
         for j, direction in enumerate(c.directions):
-            for k, speed in enumerate(c.speeds_kmh):
-                r = VehicleRisk(vehicle_class=cls, direction=direction, travel_bearing_deg=float(c.bearings_deg[i, j]),
-                                vehicle_speed_kmh=float(speed), relative_wind_angle_deg=90.0, yaw_angle_deg=30.0,
-                                effective_air_speed_mps=20.0)
-                r.modes = [ModeRisk(name=mode, code=code, beta=float(c.beta[i, j, k, m]),
-                                    probability=float(ndtr(-c.beta[i, j, k, m])),
-                                    critical_wind_speed_mps=float(c.critical_mps[i, j, k, m]))
-                           for m, (mode, code) in enumerate(zip(c.modes, c.mode_codes, strict=True))]
-                r.governing_mode = c.mode_codes[int(np.argmin(c.beta[i, j, k]))]
-                r.system_beta = float(np.min(c.beta[i, j, k]))
-                r.system_probability = float(ndtr(-r.system_beta))
-                cands.append(r)
-            risks.append(cands[-1])
-    msg.candidates = cands
+            k = len(c.speeds_kmh) - 1  # `risks` at the top candidate speed
+            r = VehicleRisk(vehicle_class=cls, direction=direction, travel_bearing_deg=float(c.bearings_deg[i, j]),
+                            vehicle_speed_kmh=float(c.speeds_kmh[k]), relative_wind_angle_deg=90.0,
+                            yaw_angle_deg=30.0, effective_air_speed_mps=20.0)
+            r.modes = [ModeRisk(name=mode, code=code, beta=float(c.beta[i, j, k, m]),
+                                probability=float(ndtr(-c.beta[i, j, k, m])),
+                                critical_wind_speed_mps=float(c.critical_mps[i, j, k, m]))
+                       for m, (mode, code) in enumerate(zip(c.modes, c.mode_codes, strict=True))]
+            r.governing_mode = c.mode_codes[int(np.argmin(c.beta[i, j, k]))]
+            r.system_beta = float(np.min(c.beta[i, j, k]))
+            r.system_probability = float(ndtr(-r.system_beta))
+            risks.append(r)
     msg.risks = risks
+    per_speed = c.beta.shape[:3]
+    msg.candidate_modes, msg.candidate_mode_codes = list(c.modes), list(c.mode_codes)
+    msg.candidate_beta = c.beta.ravel().tolist()
+    msg.candidate_probability = ndtr(-c.beta).ravel().tolist()
+    msg.candidate_critical_wind_speed_mps = c.critical_mps.ravel().tolist()
+    msg.candidate_yaw_angle_deg = np.full(per_speed, 30.0).ravel().tolist()
+    msg.candidate_effective_air_speed_mps = np.full(per_speed, 20.0).ravel().tolist()
+    msg.candidate_governing_mode = np.asarray(c.mode_codes)[np.argmin(c.beta, axis=-1)].ravel().tolist()
+    msg.candidate_system_beta = np.min(c.beta, axis=-1).ravel().tolist()
+    msg.candidate_system_probability = ndtr(-np.min(c.beta, axis=-1)).ravel().tolist()
     return msg

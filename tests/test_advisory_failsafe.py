@@ -149,7 +149,12 @@ def test_nan_in_assessment_scalars_is_invalid(field):
 @pytest.mark.parametrize("where", ["candidates", "risks"])
 def test_nan_in_any_vehicle_risk_is_invalid(where):
     msg = assessment_msg(lorry_limited_to(100.0, 0))
-    next(m for m in getattr(msg, where)[3].modes if m.name == "rotation").probability = math.nan
+    if where == "risks":
+        next(m for m in msg.risks[3].modes if m.name == "rotation").probability = math.nan
+    else:
+        probabilities = list(msg.candidate_probability)
+        probabilities[3 * len(msg.candidate_modes) + list(msg.candidate_modes).index("rotation")] = math.nan
+        msg.candidate_probability = probabilities
     adv = Advisor(AdvisoryConfig())
     assert entry(adv.on_assessment(msg, 0.0)).level == LEVEL_UNKNOWN
     assert "NaN" in adv.unknown
@@ -157,8 +162,8 @@ def test_nan_in_any_vehicle_risk_is_invalid(where):
 
 def test_malformed_grid_is_invalid():
     msg = assessment_msg(lorry_limited_to(100.0, 0))
-    msg.candidates = msg.candidates[:-1]
-    with pytest.raises(InvalidInput, match="candidates"):
+    msg.candidate_beta = list(msg.candidate_beta)[:-1]
+    with pytest.raises(InvalidInput, match="candidate_beta holds"):
         candidates_from_assessment(msg, 0.0)
     msg = assessment_msg(lorry_limited_to(100.0, 0))
     msg.candidate_speeds_kmh = list(reversed(msg.candidate_speeds_kmh))

@@ -42,7 +42,7 @@ def outcome(msg):
 
 def test_real_and_plain_messages_give_the_same_candidates():
     for c, msg in cases():
-        msg.candidates[4].modes = list(reversed(msg.candidates[4].modes))  # another order: looked up by name
+        msg.risks[4].modes = list(reversed(msg.risks[4].modes))  # another order: looked up by name
         real, copy = outcome(msg), outcome(plain(msg))
         assert np.array_equal(real.beta, c.beta) and np.array_equal(real.critical_mps, c.critical_mps)
         for name in ("beta", "critical_mps", "speeds_kmh", "bearings_deg", "line_speed_kmh"):
@@ -51,11 +51,21 @@ def test_real_and_plain_messages_give_the_same_candidates():
             copy.classes, copy.directions, copy.modes, copy.mode_codes, copy.inputs)
 
 
+def spoiled(field, change):
+    """A spoiler that replaces one flat candidate array by `change` of its values (a list)."""
+    return lambda m: setattr(m, field, change(list(getattr(m, field))))
+
+
 @pytest.mark.parametrize("spoil, says", [
-    (lambda m: setattr(m.candidates[7].modes[1], "beta", float("nan")), "NaN in candidates"),
-    (lambda m: setattr(m.candidates[2], "modes", m.candidates[2].modes[:2]), "are not"),
-    (lambda m: setattr(m.candidates[3], "direction", "up"), "candidates are not"),
-    (lambda m: setattr(m.candidates[3], "vehicle_speed_kmh", 31.0), "differ from ladder"),
+    (spoiled("candidate_beta", lambda v: v[:7] + [float("nan")] + v[8:]), "NaN in candidates"),
+    (spoiled("candidate_system_beta", lambda v: v[:3] + [float("nan")] + v[4:]), "NaN in candidates"),
+    (lambda m: setattr(m.risks[2], "modes", m.risks[2].modes[:2]), "are not"),
+    (lambda m: setattr(m.risks[3], "direction", "up"), "risks are not"),
+    (lambda m: setattr(m.risks[1].modes[0], "beta", float("nan")), "NaN in risks"),
+    (spoiled("candidate_critical_wind_speed_mps", lambda v: v[:-1]), "not 90 (the candidate grid)"),
+    (spoiled("candidate_yaw_angle_deg", lambda v: v + [1.0]), "not 30 (the candidate grid)"),
+    (spoiled("candidate_modes", lambda v: [v[0], *v[:-1]]), "distinct modes"),
+    (spoiled("candidate_mode_codes", lambda v: v[:-1]), "one code each"),
 ])
 def test_real_and_plain_messages_refuse_alike(spoil, says):
     _, msg = next(cases())

@@ -162,7 +162,9 @@ def stale_data():
     frames += [frame(t, beta_up_to(100), wind_quality=WindObservation.QUALITY_STALE) for t in range(4, 7)]
     frames += [frame(t, beta_up_to(100)) for t in range(7, 9)]
     nan = frame(9, beta_up_to(100))
-    next(m for m in nan.candidates[5].modes if m.name == "sideslip").beta = math.nan
+    betas = list(nan.candidate_beta)
+    betas[5 * len(nan.candidate_modes) + list(nan.candidate_modes).index("sideslip")] = math.nan  # 6th speed row
+    nan.candidate_beta = betas
     frames += [nan, frame(10, beta_up_to(100))]
     lorry = [(0, "none", 100.0), (4, "unknown", 40.0), (7, "none", 100.0), (9, "unknown", 40.0), (10, "none", 100.0)]
     car = [(0, "none", 100.0), (4, "unknown", 100.0), (7, "none", 100.0), (9, "unknown", 100.0), (10, "none", 100.0)]

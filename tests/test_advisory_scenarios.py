@@ -18,6 +18,7 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from windsafe_msgs.msg import RiskAssessment, SpeedAdvisory, VehicleAdvice, WindObservation
 
 from tests.harness import wait_until
+from tests.synthetic import candidate_arrays
 from tests.test_advisory_node import T0, diag_of, replay, sequence, stamp_s, stamped, wait_advice
 from windsafe_ros.advisory.log import read_log
 from windsafe_ros.nodes.qos import ADVISORY_QOS, RISK_QOS, WIND_QOS
@@ -58,30 +59,36 @@ def plain_choice(cands, line: float, cls: str, beta_extra: float, factor_extra: 
     extra and, where the mode has a gust check, gust * factor * factor_extra < U_crit: the index of the last speed
     passed above the crawl; -1 if none."""
     best = -1
-    for k, c in enumerate(cands):
-        if c.vehicle_speed_kmh > line:
+    for k, (speed, by_name) in enumerate(cands):
+        if speed > line:
             break
-        by_name = {m.name: m for m in c.modes}
-        if not all(by_name[m].beta >= TARGET[cls][m] + beta_extra
-                   and (m not in FACTOR or gust * FACTOR[m] * factor_extra < by_name[m].critical_wind_speed_mps)
+        if not all(by_name[m][0] >= TARGET[cls][m] + beta_extra
+                   and (m not in FACTOR or gust * FACTOR[m] * factor_extra < by_name[m][1])
                    for m in MODES):
             break
-        if c.vehicle_speed_kmh > CRAWL:
+        if speed > CRAWL:
             best = k
     return best
 
 
+def speed_rows(a: RiskAssessment, e: int) -> list[tuple[float, dict[str, tuple[float, float]]]]:
+    """(speed, {mode: (beta, U_crit)}) of class-direction `e` at each candidate speed, ascending, read from the
+    message's flat arrays by their documented layout."""
+    arr, names = candidate_arrays(a), list(a.candidate_modes)
+    return [(speed, {m: (arr["beta"][e, k, j], arr["critical_wind_speed_mps"][e, k, j]) for j, m in enumerate(names)})
+            for k, speed in enumerate(a.candidate_speeds_kmh)]
+
+
 def valid(a: RiskAssessment) -> bool:
     numbers = [a.wind_speed_mps, a.gust_speed_mps, a.wind_from_deg, a.friction, a.camber]
-    numbers += [getattr(m, q) for c in a.candidates for m in c.modes if m.name in MODES
-                for q in ("beta", "probability", "critical_wind_speed_mps")]
+    arr, used = candidate_arrays(a), [j for j, m in enumerate(a.candidate_modes) if m in MODES]
+    numbers += [x for q in ("beta", "probability", "critical_wind_speed_mps") for x in arr[q][..., used].ravel()]
     return not (a.wind_quality & WindObservation.QUALITY_INVALID_MASK) and not any(math.isnan(x) for x in numbers)
 
 
 def reference_advice(assessments, max_gap_s: float = 30.0) -> dict[tuple[str, str], list[tuple]]:
     """Per (class, direction): the (t, level, speed) changes the policy prescribes for these assessments."""
     speeds = list(next(a for a in assessments if valid(a)).candidate_speeds_kmh)  # the ladder, crawl, line speeds
-    n = len(speeds)
     out: dict[tuple[str, str], list[tuple]] = {}
     keys = [(c, d) for c in RISK["vehicle_classes"] for d in RISK["directions"]]
     for e, (cls, direction) in enumerate(keys):
@@ -98,7 +105,7 @@ def reference_advice(assessments, max_gap_s: float = 30.0) -> dict[tuple[str, st
                         speed = min(speed, FALLBACK)
                     shown = ("unknown", speed)
             else:
-                cands = a.candidates[e * n:(e + 1) * n]
+                cands = speed_rows(a, e)
                 # line speed: the speed the class drives at (its `risks` entry)
                 line = next(r.vehicle_speed_kmh for r in a.risks if r.vehicle_class == cls)
                 raw = plain_choice(cands, line, cls, 0.0, 1.0, a.gust_speed_mps)

@@ -32,7 +32,8 @@ def wind(i: int) -> WindObservation:
 def risk(i: int) -> RiskAssessment:
     vr = VehicleRisk(vehicle_class="car", direction="north", system_beta=float(i),
                      modes=[ModeRisk(name="rollover", code=1, critical_wind_speed_mps=math.inf)])
-    return RiskAssessment(station_id="r1", wind_speed_mps=float(i), risks=[vr], candidates=[vr] * 3,
+    return RiskAssessment(station_id="r1", wind_speed_mps=float(i), risks=[vr], candidate_modes=["rollover"],
+                          candidate_mode_codes=[1], candidate_critical_wind_speed_mps=[20.0, 30.0, math.inf],
                           candidate_speeds_kmh=[30.0, 60.0, 90.0])
 
 
@@ -82,7 +83,7 @@ def test_record_sigint_closes_a_bag_every_reader_decodes(launch, ros, tmp_path):
         risks = [m for topic, _, m in messages if topic == "/r1/risk"]
         assert [m.sample_count for m in winds] == list(range(200))
         assert [m.risks[0].system_beta for m in risks] == [float(i) for i in range(200)]
-        assert all(math.isinf(m.candidates[2].modes[0].critical_wind_speed_mps) for m in risks)
+        assert all(list(m.candidate_critical_wind_speed_mps) == [20.0, 30.0, math.inf] for m in risks)
         assert len([1 for topic, _, _ in messages if topic == "/diagnostics"]) == counts["/diagnostics"]
 
 

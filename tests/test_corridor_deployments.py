@@ -60,8 +60,9 @@ def same(a, b, path: str) -> bool:
     if isinstance(a, float) and isinstance(b, float):
         if math.isnan(a) or math.isnan(b):
             return math.isnan(a) and math.isnan(b)
-        tol = 5e-3 if ".beta" in path or "system_beta" in path else 1e-9
-        return math.isclose(a, b, rel_tol=tol, abs_tol=tol if ".beta" in path else 1e-12) or (
+        beta = "beta" in path.rsplit(".", 1)[-1]  # a mode's, a system's or a candidate array's beta
+        tol = 5e-3 if beta else 1e-9
+        return math.isclose(a, b, rel_tol=tol, abs_tol=tol if beta else 1e-12) or (
             "probability" in path and math.isclose(a, b, rel_tol=0.05, abs_tol=1e-12))
     return a == b
 

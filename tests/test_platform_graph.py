@@ -70,7 +70,7 @@ def test_run_publishes_every_type_under_the_station_namespace(launch, ros, tmp_p
         (c, d) for c in CLASSES for d in ("northbound", "southbound")
     }
     assert list(assessment.candidate_speeds_kmh) == ASSESSED
-    assert len(assessment.candidates) == len(CLASSES) * 2 * len(ASSESSED)
+    assert len(assessment.candidate_beta) == len(CLASSES) * 2 * len(ASSESSED) * len(assessment.candidate_modes)
     bearings = {r.direction: r.travel_bearing_deg for r in assessment.risks}
     assert bearings == {"northbound": 0.0, "southbound": 180.0}
     for r in assessment.risks:  # a westerly wind is a crosswind to a north-south road

@@ -11,8 +11,8 @@ takes the wind straight from the player, then had the stuck wind before the asse
 fail-safe, advised unknown for them (or timed out the silent risk node). Their output must match what the bag
 recorded:
 - RiskAssessment: one per recorded assessment, matched by header stamp; wind inputs, betas, probabilities and
-  critical wind speeds of every VehicleRisk within the tolerances below (the computation is deterministic, the
-  tolerances only absorb floating-point noise), governing modes equal.
+  critical wind speeds of every VehicleRisk and candidate within the tolerances below (the computation is
+  deterministic, the tolerances only absorb floating-point noise), governing modes equal.
 - SpeedAdvisory: the same advice state (per class and direction: level, max speed, governing mode) after
   every recorded input stamp, i.e. the same advice sequence.
 - Time: the bag's timeline is the scenario's, so every replayed advice is valid at its own sim time (the /clock
@@ -71,26 +71,35 @@ def risk_differences(rec: RiskAssessment, got: RiskAssessment) -> list[str]:
     out = [f"{f}: {getattr(rec, f)} != {getattr(got, f)}" for f in RISK_FIELDS
            if not close(getattr(rec, f), getattr(got, f), WIND_TOL)]
     out += [f"wind_quality {rec.wind_quality} != {got.wind_quality}"] if rec.wind_quality != got.wind_quality else []
-    for kind in ("risks", "candidates"):
-        a, b = getattr(rec, kind), getattr(got, kind)
-        if len(a) != len(b):
-            out.append(f"{kind}: {len(a)} != {len(b)} entries")
+    a, b = rec.risks, got.risks
+    if len(a) != len(b):
+        return [*out, f"risks: {len(a)} != {len(b)} entries"]
+    for i, (x, y) in enumerate(zip(a, b, strict=True)):
+        key = f"risks[{i}] {x.vehicle_class}/{x.direction}@{x.vehicle_speed_kmh}"
+        if (x.vehicle_class, x.direction, x.governing_mode) != (y.vehicle_class, y.direction, y.governing_mode):
+            out.append(f"{key}: class/direction/mode differ")
+        checks = [(x, y, "system_beta", BETA_TOL), (x, y, "system_probability", PROBABILITY_TOL)]
+        xm, ym = ({m.name: m for m in r.modes} for r in (x, y))
+        if set(xm) != set(ym):
+            out.append(f"{key}: modes {sorted(xm)} != {sorted(ym)}")
             continue
-        for i, (x, y) in enumerate(zip(a, b, strict=True)):
-            key = f"{kind}[{i}] {x.vehicle_class}/{x.direction}@{x.vehicle_speed_kmh}"
-            if (x.vehicle_class, x.direction, x.governing_mode) != (y.vehicle_class, y.direction, y.governing_mode):
-                out.append(f"{key}: class/direction/mode differ")
-            checks = [(x, y, "system_beta", BETA_TOL), (x, y, "system_probability", PROBABILITY_TOL)]
-            xm, ym = ({m.name: m for m in r.modes} for r in (x, y))
-            if set(xm) != set(ym):
-                out.append(f"{key}: modes {sorted(xm)} != {sorted(ym)}")
-                continue
-            for mode in MODES:
-                checks += [(xm[mode], ym[mode], f, tol) for f, tol in (
-                    ("beta", BETA_TOL), ("probability", PROBABILITY_TOL),
-                    ("critical_wind_speed_mps", CRITICAL_SPEED_TOL_MPS))]
-            out += [f"{key} {f}: {getattr(p, f)} != {getattr(q, f)}" for p, q, f, tol in checks
-                    if not close(getattr(p, f), getattr(q, f), tol)]
+        for mode in MODES:
+            checks += [(xm[mode], ym[mode], f, tol) for f, tol in (
+                ("beta", BETA_TOL), ("probability", PROBABILITY_TOL),
+                ("critical_wind_speed_mps", CRITICAL_SPEED_TOL_MPS))]
+        out += [f"{key} {f}: {getattr(p, f)} != {getattr(q, f)}" for p, q, f, tol in checks
+                if not close(getattr(p, f), getattr(q, f), tol)]
+    for f in ("candidate_speeds_kmh", "candidate_modes", "candidate_mode_codes", "candidate_governing_mode"):
+        if list(getattr(rec, f)) != list(getattr(got, f)):
+            out.append(f"{f}: {list(getattr(rec, f))} != {list(getattr(got, f))}")
+    for f, tol in (("candidate_beta", BETA_TOL), ("candidate_probability", PROBABILITY_TOL),
+                   ("candidate_critical_wind_speed_mps", CRITICAL_SPEED_TOL_MPS),
+                   ("candidate_system_beta", BETA_TOL), ("candidate_system_probability", PROBABILITY_TOL)):
+        x, y = list(getattr(rec, f)), list(getattr(got, f))
+        if len(x) != len(y):
+            out.append(f"{f}: {len(x)} != {len(y)} numbers")
+            continue
+        out += [f"{f}[{i}]: {p} != {q}" for i, (p, q) in enumerate(zip(x, y, strict=True)) if not close(p, q, tol)]
     return out
 
 

@@ -1,14 +1,16 @@
-"""The risk node's fast message builders (nodes/risk.py: mode_risk, vehicle_risk) make the same messages as the
-generated constructors: every field, equality, the serialised bytes, and a round trip through rclpy."""
+"""The risk node's fast message builders (nodes/risk.py: mode_risk, vehicle_risk, float_array) make the same
+messages as the generated constructors: every field, equality, the serialised bytes, and a round trip through
+rclpy."""
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 from rclpy.serialization import deserialize_message, serialize_message
 from windsafe_msgs.msg import ModeRisk, RiskAssessment, VehicleRisk
 
-from windsafe_ros.nodes.risk import mode_risk, vehicle_risk
+from windsafe_ros.nodes.risk import float_array, mode_risk, vehicle_risk
 
 MODE = {"name": "rollover", "code": 1, "critical_wind_speed_mps": 23.5, "beta": 1.25, "probability": 0.105}
 
@@ -39,11 +41,13 @@ def test_built_messages_equal_the_constructors_and_serialise_the_same():
         assert type(a) is type(b) and (a == b or (isinstance(a, float) and math.isnan(a) and math.isnan(b))), name
     assert fast_modes[0] == slow_modes[0]
     assert serialize_message(fast) == serialize_message(slow)
-    msg = RiskAssessment(station_id="s", risks=[fast], candidates=[fast, fast])
-    ref = RiskAssessment(station_id="s", risks=[slow], candidates=[slow, slow])
+    values = np.array([[1.5, -np.inf], [np.nan, 8.0]])
+    msg = RiskAssessment(station_id="s", risks=[fast, fast], candidate_beta=float_array(values))
+    ref = RiskAssessment(station_id="s", risks=[slow, slow], candidate_beta=[1.5, -math.inf, math.nan, 8.0])
     data = serialize_message(msg)
     assert data == serialize_message(ref)
     back = deserialize_message(data, RiskAssessment)
-    assert back.candidates[1].modes[0] == slow_modes[0] and back.candidates[1].vehicle_class == "luton_van"
+    assert back.risks[1].modes[0] == slow_modes[0] and back.risks[1].vehicle_class == "luton_van"
+    np.testing.assert_array_equal(np.asarray(back.candidate_beta), values.ravel())  # C order, NaN and inf kept
     fast.system_beta = 0.5  # the setters still work on a built message
     assert fast.system_beta == 0.5

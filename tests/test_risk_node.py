@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 from windsafe_msgs.msg import RiskAssessment, VehicleRisk, WindObservation
 
+from tests.synthetic import candidate_arrays
 from windsafe_ros.nodes.common import sec_to_stamp
 from windsafe_ros.nodes.qos import RISK_QOS, WIND_QOS
 from windsafe_ros.physics.vehicles import load_catalogue
@@ -79,31 +81,43 @@ def test_assessment_covers_every_class_direction_and_candidate_in_order(risk_nod
     assert [(r.vehicle_class, r.direction) for r in msg.risks] == [
         (c, d) for c in CLASSES for d in ("northbound", "southbound")]
     assert list(msg.candidate_speeds_kmh) == ASSESSED
-    assert [(r.vehicle_class, r.direction, r.vehicle_speed_kmh) for r in msg.candidates] == [
-        (c, d, s) for c in CLASSES for d in ("northbound", "southbound") for s in ASSESSED]
+    assert list(msg.candidate_modes) == list(MODES) and list(msg.candidate_mode_codes) == [1, 2, 3]
+    cand = candidate_arrays(msg)
     # wind from 300 deg: heading 10 deg -> 70 deg relative (ahead of the beam), heading 190 -> 110 deg
     expected = {"northbound": (10.0, 70.0), "southbound": (190.0, 110.0)}
-    for r in list(msg.risks) + list(msg.candidates):
+    rows = []  # (vehicle speed, relative angle, air speed, yaw, {mode: (beta, probability, U_crit)}, governing, P_sys)
+    for k, r in enumerate(msg.risks):
         assert (r.travel_bearing_deg, r.relative_wind_angle_deg) == pytest.approx(expected[r.direction])
-        u, beta, speed = 20.0, math.radians(r.relative_wind_angle_deg), r.vehicle_speed_kmh / 3.6
-        assert r.effective_air_speed_mps == pytest.approx(math.hypot(speed + u * math.cos(beta), u * math.sin(beta)))
-        assert 0.0 < r.yaw_angle_deg < 180.0
-        by_name = {m.name: m for m in r.modes}
-        assert tuple(by_name) == MODES and [m.code for m in r.modes] == [1, 2, 3]
-        betas = [by_name[m].beta for m in MODES]
+        assert [m.code for m in r.modes] == [1, 2, 3]
+        rows.append((r.vehicle_speed_kmh, r.relative_wind_angle_deg, r.effective_air_speed_mps, r.yaw_angle_deg,
+                     {m.name: (m.beta, m.probability, m.critical_wind_speed_mps) for m in r.modes},
+                     r.governing_mode, r.system_probability))
+        for s, speed in enumerate(ASSESSED):
+            rows.append((speed, r.relative_wind_angle_deg, cand["effective_air_speed_mps"][k, s],
+                         cand["yaw_angle_deg"][k, s],
+                         {m: (cand["beta"][k, s, j], cand["probability"][k, s, j],
+                              cand["critical_wind_speed_mps"][k, s, j]) for j, m in enumerate(MODES)},
+                         cand["governing_mode"][k, s], cand["system_probability"][k, s]))
+    for speed_kmh, angle_deg, air, yaw, by_name, governing, system_probability in rows:
+        u, beta, speed = 20.0, math.radians(angle_deg), speed_kmh / 3.6
+        assert air == pytest.approx(math.hypot(speed + u * math.cos(beta), u * math.sin(beta)))
+        assert 0.0 < yaw < 180.0
+        assert tuple(by_name) == MODES
+        betas = [by_name[m][0] for m in MODES]
         for m, b in zip(MODES, betas, strict=True):
             assert math.isfinite(b)
-            assert by_name[m].probability == pytest.approx(phi(b), abs=1e-12)
-            assert by_name[m].critical_wind_speed_mps > 0.0
-        assert r.governing_mode == r.modes[betas.index(min(betas))].code
-        assert r.system_probability >= max(phi(b) for b in betas) - 1e-12
+            assert by_name[m][1] == pytest.approx(phi(b), abs=1e-12)
+            assert by_name[m][2] > 0.0
+        assert governing == 1 + betas.index(min(betas))
+        assert system_probability >= max(phi(b) for b in betas) - 1e-12
     # each class at its catalogue's assumed speed in `risks`
     catalogue = load_catalogue()
     assert all(r.vehicle_speed_kmh == catalogue[r.vehicle_class].assumed_speed_kmh for r in msg.risks)
     # slower is safer ahead of the beam (000 Fig. 7): rollover beta falls with speed northbound
-    for c in CLASSES:  # (the car's rollover is not reached at the low speeds: beta capped, equal)
-        north = [mode(r, "rollover").beta for r in msg.candidates
-                 if r.vehicle_class == c and r.direction == "northbound"]
+    for k, r in enumerate(msg.risks):  # (the car's rollover is not reached at the low speeds: beta capped, equal)
+        if r.direction != "northbound":
+            continue
+        north = cand["beta"][k, :, MODES.index("rollover")].tolist()
         assert all(a >= b for a, b in zip(north, north[1:], strict=False)) and north[0] > north[-1], north
     assert proc.alive()
 
@@ -124,10 +138,12 @@ def test_bad_wind_never_kills_the_node(risk_node):
     assert [stamp_s(m) for m in msgs] == [4.0, 5.0]
     unknown, good = msgs
     assert unknown.wind_quality == stale
-    assert len(unknown.candidates) == len(CLASSES) * 2 * len(ASSESSED)
+    bad, fine = candidate_arrays(unknown), candidate_arrays(good)
+    assert bad["beta"].shape == (len(CLASSES) * 2, len(ASSESSED), len(MODES))
+    assert np.isnan(bad["beta"]).all() and (bad["governing_mode"] == VehicleRisk.MODE_NONE).all()
     assert all(math.isnan(mode(r, "rollover").beta) and r.governing_mode == VehicleRisk.MODE_NONE
-               for r in unknown.candidates)
-    assert good.wind_quality == 0 and all(math.isfinite(mode(r, "rollover").beta) for r in good.candidates)
+               for r in unknown.risks)
+    assert good.wind_quality == 0 and np.isfinite(fine["beta"]).all()
 
     def rejected(statuses):
         for arr in statuses:
@@ -160,7 +176,7 @@ def test_height_correction_and_too_few_samples(launch, ros):
     # 3 samples: no measured spread to trust, 000 Table 2 values instead (0.15 U, 7.5 deg)
     assert msg.wind_speed_sd_mps == pytest.approx(0.15 * 20.0 * factor)
     assert msg.wind_from_sd_deg == pytest.approx(7.5)
-    assert all(math.isfinite(r.system_beta) for r in msg.candidates)
+    assert np.isfinite(candidate_arrays(msg)["system_beta"]).all() and msg.candidate_system_beta
 
 
 @pytest.mark.parametrize(

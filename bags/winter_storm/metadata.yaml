@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 51215789312
+    nanoseconds: 45661152270
   starting_time:
-    nanoseconds_since_epoch: 1768453205000687800
-  message_count: 262
+    nanoseconds_since_epoch: 1768453211000406768
+  message_count: 232
   topics_with_message_count:
   - topic_metadata:
       name: /diagnostics
@@ -28,7 +28,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 104
+    message_count: 92
   - topic_metadata:
       name: /winter_storm/advisory
       type: windsafe_msgs/msg/SpeedAdvisory
@@ -50,7 +50,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_3cdea77bebc4a8270e3fe2234cf3404f46af19fae7afe81402f00411d3baaaee
-    message_count: 56
+    message_count: 50
   - topic_metadata:
       name: /winter_storm/wind
       type: windsafe_msgs/msg/WindObservation
@@ -72,7 +72,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_520397d56c015f7d667bd13ecfe5d568d795a6d5dc072e91fc88a69703b12a87
-    message_count: 51
+    message_count: 45
   - topic_metadata:
       name: /winter_storm/risk
       type: windsafe_msgs/msg/RiskAssessment
@@ -93,8 +93,30 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_686d1d2c02b4335d5ab6488ef86f0df3ed134578391865440d589235f1cfd0ed
-    message_count: 51
+      type_description_hash: RIHS01_9b840a4b0b2287544fac204da9f5b825e20a92b8e9b7c8748fe14e4ef8c48079
+    message_count: 45
+  - topic_metadata:
+      name: /winter_storm/surface/in_force
+      type: windsafe_msgs/msg/RoadSurface
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: transient_local
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_a7f2902b8fb8036d6e5eb014b335be388c9c58d32e9378b4829d382f9d459272
+    message_count: 0
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -102,9 +124,9 @@ rosbag2_bagfile_information:
   files:
   - path: winter_storm_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1768453205000687800
+      nanoseconds_since_epoch: 1768453211000406768
     duration:
-      nanoseconds: 51215789312
-    message_count: 262
+      nanoseconds: 45661152270
+    message_count: 232
   custom_data: null
   ros_distro: jazzy

@@ -26,7 +26,19 @@ float64 critical_wind_speed_cap_mps     # search cap for critical wind speeds, m
 
 # Risk at each class's assumed vehicle speed, one entry per class and direction (class-major).
 VehicleRisk[] risks
-# The same over the site's candidate (sign ladder) speeds: every class x direction x speed (class-major,
-# speed fastest), so that the advisory only chooses and never recomputes.
+# The same over the site's candidate (sign ladder) speeds, so that the advisory only chooses and never recomputes,
+# as flat arrays (a subscriber reads each as one array, not as an object per number). Axes: class x direction in
+# the order of `risks`, then candidate speed (candidate_speeds_kmh), then mode (candidate_modes): the entry for
+# class-direction k (the index in `risks`), speed s and mode m is at (k * n_speed + s) * n_mode + m; the per-speed
+# arrays (no mode axis) at k * n_speed + s.
 float64[] candidate_speeds_kmh          # candidate vehicle speeds, km/h, ascending
-VehicleRisk[] candidates
+string[] candidate_modes                # ModeRisk.name of each position on the mode axis
+uint8[] candidate_mode_codes            # ModeRisk.code of each position on the mode axis
+float64[] candidate_critical_wind_speed_mps  # per mode, as ModeRisk.critical_wind_speed_mps
+float64[] candidate_beta                # per mode, accident index, as ModeRisk.beta
+float64[] candidate_probability         # per mode, Phi(-beta), as ModeRisk.probability
+float64[] candidate_yaw_angle_deg       # per speed, as VehicleRisk.yaw_angle_deg
+float64[] candidate_effective_air_speed_mps  # per speed, as VehicleRisk.effective_air_speed_mps
+uint8[] candidate_governing_mode        # per speed, as VehicleRisk.governing_mode
+float64[] candidate_system_beta         # per speed, as VehicleRisk.system_beta
+float64[] candidate_system_probability  # per speed, as VehicleRisk.system_probability

@@ -77,19 +77,18 @@ def _mode_values(risk: Any, names: tuple[str, ...]) -> list[tuple[float, float, 
     return [_MODE_ROW(m) for m in modes]
 
 
-def _per_mode(cands: Any, mode_lists: list, names: tuple[str, ...]) -> np.ndarray:
-    """(n_candidate * n_mode, 3) critical wind speed, beta, probability of each named mode of each candidate: one
-    pass over all ModeRisks where every candidate lists the modes in `names`' order, else looked up by name."""
-    flat = [m for modes in mode_lists for m in modes]
-    if flat and list(map(len, mode_lists)) == [len(names)] * len(mode_lists) \
-            and list(map(fields_getter(flat[0], "name"), flat)) == list(names) * len(mode_lists):
-        return np.array(list(map(fields_getter(flat[0], *_MODE_FLOATS), flat)), dtype=float)
-    return np.array([_mode_values(c, names) for c in cands], dtype=float)
+def _flat(msg: Any, field: str, size: int) -> np.ndarray:
+    """One of the assessment's flat candidate arrays (float64[]: array.array, read without a copy per number),
+    InvalidInput unless it holds `size` numbers."""
+    values = np.asarray(getattr(msg, field), dtype=float)
+    if values.shape != (size,):
+        raise InvalidInput(f"{field} holds {values.size} numbers, not {size} (the candidate grid)")
+    return values
 
 
 def candidates_from_assessment(msg: Any, stamp_s: float) -> Candidates:
     """Arrays of a RiskAssessment's candidates; InvalidInput when the wind is invalid, a value is NaN or the
-    candidate grid is not class-major x direction x ascending candidate_speeds_kmh (RiskAssessment.msg)."""
+    candidate arrays do not fit the grid `risks` x candidate_speeds_kmh x candidate_modes (RiskAssessment.msg)."""
     quality = int(msg.wind_quality)
     bits = invalid_quality_problem(quality)
     if bits:
@@ -104,46 +103,43 @@ def candidates_from_assessment(msg: Any, stamp_s: float) -> Candidates:
     speeds = np.asarray(msg.candidate_speeds_kmh, dtype=float)
     if speeds.size == 0 or not np.all(np.isfinite(speeds)) or np.any(speeds < 0) or np.any(np.diff(speeds) <= 0):
         raise InvalidInput(f"candidate_speeds_kmh {speeds.tolist()} is not a non-empty ascending list of speeds")
-    cands = msg.candidates
-    first = cands[0] if cands else None
-    names = list(map(fields_getter(first, "vehicle_class", "direction"), cands))
+    risks = msg.risks
+    first = risks[0] if risks else None
+    names = list(map(fields_getter(first, "vehicle_class", "direction"), risks))
     classes = tuple(dict.fromkeys(n[0] for n in names))
     directions = tuple(dict.fromkeys(n[1] for n in names))
     n_class, n_dir, n_speed = len(classes), len(directions), speeds.size
-    expected = [(c, d) for c in classes for d in directions for _ in range(n_speed)]
-    if names != expected:
-        raise InvalidInput(
-            f"{len(cands)} candidates are not {n_class} classes x {n_dir} directions x {n_speed} speeds in order"
-        )
-    risk_row = fields_getter(first, *_RISK_FLOATS)
-    mode_lists = list(map(fields_getter(first, "modes"), cands))
-    mode_names = tuple(m.name for m in mode_lists[0]) if cands else MODES
-    codes = tuple(int(m.code) for m in mode_lists[0]) if cands else MODE_CODES
-    rows = np.array(list(map(risk_row, cands)), dtype=float).reshape(n_class, n_dir, n_speed, len(_RISK_FLOATS))
-    per_mode = _per_mode(cands, mode_lists, mode_names).reshape(n_class, n_dir, n_speed, len(mode_names), 3)
-    nan = np.isnan(rows).any() or np.isnan(per_mode).any()
-    if nan or not np.allclose(rows[..., _COL_SPEED], speeds, rtol=0.0, atol=1e-6):
-        raise InvalidInput("NaN in candidates" if nan else "candidate speeds differ from ladder")
-    risks = msg.risks
-    line = None
-    if risks:
-        risk_rows = np.array(list(map(fields_getter(risks[0], *_RISK_FLOATS), risks)), dtype=float)
-        risk_modes = _per_mode(risks, list(map(fields_getter(risks[0], "modes"), risks)), mode_names)
-        risk_modes = risk_modes.reshape(len(risks), 3 * len(mode_names))
-        bad_risk = np.isnan(risk_rows).any(axis=1) | np.isnan(risk_modes).any(axis=1)
-        if bad_risk.any():
-            r = risks[int(np.argmax(bad_risk))]
-            raise InvalidInput(f"NaN in risks ({r.vehicle_class} {r.direction})")
-        if list(map(fields_getter(risks[0], "vehicle_class", "direction"), risks)) == [
-                (c, d) for c in classes for d in directions]:
-            line = risk_rows[:, _COL_SPEED].reshape(n_class, n_dir)[:, 0]
+    if not risks or names != [(c, d) for c in classes for d in directions]:
+        raise InvalidInput(f"{len(risks)} risks are not {n_class} classes x {n_dir} directions in order")
+    mode_names = tuple(map(str, msg.candidate_modes))
+    codes = tuple(map(int, msg.candidate_mode_codes))
+    if not mode_names or len(set(mode_names)) != len(mode_names) or len(codes) != len(mode_names):
+        raise InvalidInput(f"candidate_modes {list(mode_names)} with codes {list(codes)} are not a list of "
+                           "distinct modes, one code each")
+    n_mode = len(mode_names)
+    grid = (n_class, n_dir, n_speed, n_mode)
+    size = n_class * n_dir * n_speed
+    per_mode = [_flat(msg, f, size * n_mode).reshape(grid) for f in (
+        "candidate_critical_wind_speed_mps", "candidate_beta", "candidate_probability")]
+    per_speed = [_flat(msg, f, size) for f in (
+        "candidate_yaw_angle_deg", "candidate_effective_air_speed_mps", "candidate_system_beta",
+        "candidate_system_probability")]
+    if any(np.isnan(a).any() for a in (*per_mode, *per_speed)):
+        raise InvalidInput("NaN in candidates")
+    risk_rows = np.array(list(map(fields_getter(first, *_RISK_FLOATS), risks)), dtype=float)
+    risk_modes = np.array([_mode_values(r, mode_names) for r in risks], dtype=float).reshape(len(risks), -1)
+    bad_risk = np.isnan(risk_rows).any(axis=1) | np.isnan(risk_modes).any(axis=1)
+    if bad_risk.any():
+        r = risks[int(np.argmax(bad_risk))]
+        raise InvalidInput(f"NaN in risks ({r.vehicle_class} {r.direction})")
     scalars["wind_quality"] = quality
     scalars["surface_state"] = str(msg.surface_state)
     scalars["exposure"] = str(msg.exposure)
     return Candidates(
         stamp_s=float(stamp_s), classes=classes, directions=directions, speeds_kmh=speeds,
-        bearings_deg=rows[:, :, 0, _COL_BEARING].copy(), beta=per_mode[..., 1], critical_mps=per_mode[..., 0],
-        gust_mps=gust, inputs=scalars, modes=mode_names, mode_codes=codes, line_speed_kmh=line,
+        bearings_deg=risk_rows[:, _COL_BEARING].reshape(n_class, n_dir), beta=per_mode[1], critical_mps=per_mode[0],
+        gust_mps=gust, inputs=scalars, modes=mode_names, mode_codes=codes,
+        line_speed_kmh=risk_rows[:, _COL_SPEED].reshape(n_class, n_dir)[:, 0],
     )
 
 

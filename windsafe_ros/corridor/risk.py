@@ -27,7 +27,7 @@ _SHARED = tuple(p for p in RiskNode.PARAMS if p.name in SHARED_RISK_PARAMS)
 
 class StationRisk(StationView, source=RiskNode, borrow=("assessment", "risk_config", "surface", "on_surface",
                                                       "listen_for_surface", "surface_senders", "announce_surface",
-                                                      "check_config", "check_live", "screen", "_rows")):
+                                                      "check_config", "check_live", "screen", "_risks")):
     """One station of the shared node: RiskNode's own message building and checks over this station's parameters."""
 
     def __init__(self, node: CorridorRiskNode, station: str) -> None:

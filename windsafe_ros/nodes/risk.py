@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import time
+from array import array
 from dataclasses import fields
 
 import numpy as np
@@ -296,41 +297,56 @@ class RiskNode(WindsafeNode):
         out.wind_speed_mps, out.wind_speed_sd_mps, out.gust_speed_mps = float(mean), float(sd), float(gust)
         out.wind_from_deg = float(msg.wind_from_deg) if compute else nan
         out.wind_from_sd_deg = float(dir_sd)
-        rows = self._rows(table)
-        n_speed = shape[2]
-        out.risks = [rows[c][d][0] for c in range(shape[0]) for d in range(shape[1])]
-        out.candidates = [rows[c][d][s] for c in range(shape[0]) for d in range(shape[1]) for s in range(1, n_speed)]
+        names, codes, gov_codes = mode_layout()
+        out.risks = self._risks({k: v[:, :, 0] for k, v in table.items()}, names, codes, gov_codes)
+        cand = {k: v[:, :, 1:] for k, v in table.items()}
+        out.candidate_modes, out.candidate_mode_codes = list(names), array("B", codes)
+        out.candidate_critical_wind_speed_mps = float_array(cand["crit"])
+        out.candidate_beta, out.candidate_probability = float_array(cand["beta"]), float_array(cand["prob"])
+        out.candidate_yaw_angle_deg = float_array(cand["yaw"])
+        out.candidate_effective_air_speed_mps = float_array(cand["V"])
+        out.candidate_governing_mode = array("B", gov_codes[np.asarray(cand["gov"]) + 1].tobytes())
+        out.candidate_system_beta, out.candidate_system_probability = (
+            float_array(cand["sbeta"]), float_array(cand["sprob"]))
         return out
 
-    def _rows(self, t: dict[str, np.ndarray]) -> list[list[list[VehicleRisk]]]:
-        """VehicleRisk messages [class][direction][speed] from the (class, direction, speed[, mode]) arrays; one
-        ModeRisk per entry of the mode table, in its order."""
-        table = [(mode.name, mode.code) for mode in modes.table()]
+    def _risks(self, t: dict[str, np.ndarray], mode_names: tuple[str, ...], mode_codes: tuple[int, ...],
+               gov_codes: np.ndarray) -> list[VehicleRisk]:
+        """VehicleRisk messages, class-major, from the (class, direction[, mode]) arrays at each class's assumed
+        speed; one ModeRisk per entry of the mode table, in its order."""
         lists = {k: np.asarray(v, dtype=float).tolist() for k, v in t.items() if k != "gov"}
-        gov = np.asarray(t["gov"]).tolist()
-        codes = [VehicleRisk.MODE_NONE if g < 0 else table[g][1] for g in range(-1, len(table))]
-        speeds = self.speeds_kmh.tolist()
+        gov = gov_codes[np.asarray(t["gov"]) + 1].tolist()
+        speeds = self.speeds_kmh[:, 0].tolist()
         bearings = [float(b) for b in self.bearings_deg]
+        names = tuple(zip(mode_names, mode_codes, strict=True))
         angle, yaw, air, sbeta, sprob = (lists[k] for k in ("angle", "yaw", "V", "sbeta", "sprob"))
         out = []
         for c, name in enumerate(self.fleet.names):
-            per_dir = []
             for d, dname in enumerate(self.p.directions):
-                per_speed = []
-                for s, speed in enumerate(speeds[c]):
-                    crit, beta, prob = lists["crit"][c][d][s], lists["beta"][c][d][s], lists["prob"][c][d][s]
-                    per_speed.append(vehicle_risk(
-                        name, dname, bearings[d], float(speed), angle[c][d][s], yaw[c][d][s], air[c][d][s],
-                        [mode_risk(mname, code, crit[m], beta[m], prob[m]) for m, (mname, code) in enumerate(table)],
-                        codes[gov[c][d][s] + 1], sbeta[c][d][s], sprob[c][d][s]))
-                per_dir.append(per_speed)
-            out.append(per_dir)
+                crit, beta, prob = lists["crit"][c][d], lists["beta"][c][d], lists["prob"][c][d]
+                out.append(vehicle_risk(
+                    name, dname, bearings[d], float(speeds[c]), angle[c][d], yaw[c][d], air[c][d],
+                    [mode_risk(mname, code, crit[m], beta[m], prob[m]) for m, (mname, code) in enumerate(names)],
+                    gov[c][d], sbeta[c][d], sprob[c][d]))
         return out
 
 
+def mode_layout() -> tuple[tuple[str, ...], tuple[int, ...], np.ndarray]:
+    """The mode axis of a RiskAssessment: the mode table's names and ModeRisk codes, and the code of each governing
+    mode index + 1 (index -1, no mode reached, gives VehicleRisk.MODE_NONE)."""
+    table = modes.table()
+    codes = tuple(int(m.code) for m in table)
+    return tuple(m.name for m in table), codes, np.array([VehicleRisk.MODE_NONE, *codes], dtype=np.uint8)
+
+
+def float_array(values: np.ndarray) -> array:
+    """A float64[] message field (array.array 'd', which rclpy takes as it is) of an array's values in C order."""
+    return array("d", np.ascontiguousarray(values, dtype=np.float64).tobytes())
+
+
 # The generated message constructors look up every keyword and go through a property setter per field: about 1.8 us
-# a message, and an assessment has 4 classes x 2 directions x 10 speeds x (1 + 3 modes) of them. These write the
-# fields straight into the messages' slots (what the setters do with field checks off, rclpy's default), ~0.15 us;
+# a message, and an assessment's `risks` are classes x directions x (1 + modes) of them. These write the fields
+# straight into the messages' slots (what the setters do with field checks off, rclpy's default), ~0.15 us;
 # tests/test_risk_messages.py holds them equal, field by field and serialised, to the constructors' messages.
 _new = object.__new__
 
