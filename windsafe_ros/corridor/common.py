@@ -96,6 +96,9 @@ class StationView:
     def get_publishers_info_by_topic(self, topic: str) -> Any:
         return self.node.get_publishers_info_by_topic(topic)
 
+    def count_publishers(self, topic: str) -> int:
+        return self.node.count_publishers(topic)
+
     def diagnostics(self, hub: DiagnosticsHub, node_name: str) -> StationDiagnostics:
         """This station's status on the shared node's hub, named as the station's own `node_name` node names it."""
         return StationDiagnostics(hub, self.station, node_name, self.source.DIAGNOSTIC_TASK)

@@ -45,9 +45,10 @@ class PublisherWatchdog:
 
     def check(self, now_s: float) -> str | None:
         """The current intrusion message, or None."""
-        publishers = {
+        publishers = {  # names only where the count is over (a count is ~5x cheaper than the endpoints' info)
             topic: [f"{i.node_namespace.rstrip('/')}/{i.node_name}"
                     for i in self.node.get_publishers_info_by_topic(topic)]
-            for topic in self.expected
+            if self.node.count_publishers(topic) > allowed else []
+            for topic, allowed in self.expected.items()
         }
         return intrusion(publishers, self.expected, self._duplicate_since, now_s, self.grace_s)
