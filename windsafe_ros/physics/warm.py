@@ -9,8 +9,8 @@ critical speeds, one root per angle offset); a problem starts cold
 when it has no usable memory (none yet, capped, not converged), when its inputs jumped (a mean moved by more
 than JUMP_SD of its sd, an sd changed by more than SD_RATIO, the relative wind angle by more than JUMP_ANGLE_DEG),
 and the whole station starts cold on any change of configuration, surface or parameters (`WarmStart.under`). A
-warm FORM problem starts with the curvature at its start point (to float32) and stops to WARM_TOLERANCES, on the
-converged design point (a cold one stops up to ~1e-4 in beta to one side of it); one that does not converge, ends
+warm FORM problem starts with the curvature at its start point (to float32) and stops to the cold rule
+(WARM_TOLERANCES: within ~2e-6 in beta of the converged design point); one that does not converge, ends
 capped, or lies next to a switch of the second-order correction is solved again cold (`redo_cold`, from
 `assess.accident_index`); a warm root that fails its checks is scanned cold (`critical`).
 Arrays keep the assessment's grid layout (class, grid..., component[, variable]), so a station's memory slices
@@ -39,11 +39,13 @@ JUMP_SD = 1.0
 SD_RATIO = 1.5
 #: a critical wind speed is scanned cold when the relative wind angle moved by more than this since the last tick
 JUMP_ANGLE_DEG = 15.0
-#: a warm FORM problem stops to this rule (the cold one to `assess.FORM_TOLERANCES`): it starts next to its design
-#: point, so a tighter stop costs a step or two and leaves it on the converged point, not ~1e-4 to one side; one
-#: still iterating after 2 steps (its curvature model off: a long step backtracked to a crawl, the SR1 update
-#: skipped for the tiny step) takes its curvature from gradient differences from then on, as a cold one after 6
-WARM_TOLERANCES = {"tol": 1e-7, "tol_direction": 1e-5, "tol_beta": 1e-7, "max_iter": 8, "slow_iterations": 2}
+#: what a warm FORM problem's rule changes of the cold one (`assess.FORM_TOLERANCES`, whose |g|/|grad g| and
+#: direction tolerances it keeps: that rule stops within ~2e-6 in beta of the converged point, and a tighter one
+#: cost the warm tick a round, ~6 % of it, for no result beyond 1e-5): |u| standing still to 1e-7 (a crease), at
+#: most 8 steps (then it is solved again cold), and one still iterating after 2 steps (its curvature model off: a
+#: long step backtracked to a crawl, the SR1 update skipped for the tiny step) takes its curvature from gradient
+#: differences from then on, as a cold one after 6
+WARM_TOLERANCES = {"tol_beta": 1e-7, "max_iter": 8, "slow_iterations": 2}
 
 
 #: the memory's curvature is kept in float32, the Hessian's upper triangle only (`FormMemory.curvature`): it plans
@@ -214,8 +216,8 @@ def solve_form(limit_state, u_hessian, mean: np.ndarray, sd: np.ndarray, lower: 
                memory: FormMemory | None, **options) -> tuple[reliability.FormResult, np.ndarray]:
     """(`reliability.form` result, (n,) True where started warm): one call, the problems without a usable start
     cold, the others from the memory's start points with the curvature there (to float32) (``u_hessian``, (u, idx) ->
-    u-space Hessians) and to WARM_TOLERANCES (a warm problem stops on the converged design point, not ~1e-4 to
-    one side). The caller solves again cold what must not stay warm (`redo_cold`: not converged, capped, or
+    u-space Hessians) and to the cold rule with WARM_TOLERANCES' changes (stillness, steps, difference Hessian).
+    The caller solves again cold what must not stay warm (`redo_cold`: not converged, capped, or
     where the second-order correction switches, `assess.second_order`)."""
     start = form_start(memory, mean, sd, lower)
     warm = np.zeros(mean.shape[0], bool) if start is None else last_axis(np.logical_or, start != 0.0)
