@@ -176,8 +176,8 @@ def test_analytic_gradient_matches_central_differences():
     for j in range(5):  # per variable: their scales differ by orders of magnitude
         np.testing.assert_allclose(grad[:, j], fd[:, j], rtol=1e-5, atol=1e-7 * np.abs(fd[:, j]).max())
     assert np.all(grad[row % 4 == 0, 2] == 0.0)  # rollover does not depend on friction
-    g_u, slope = component_margins_flat(tables, row, x, gradient="speed")  # critical's Newton slope alone
-    np.testing.assert_allclose(np.stack([g_u, slope]), np.stack([g, grad[:, 0]]), rtol=0, atol=0)
+    g_u, slope, turn = component_margins_flat(tables, row, x, gradient="speed")  # critical's slopes alone
+    np.testing.assert_allclose(np.stack([g_u, slope, turn]), np.stack([g, grad[:, 0], grad[:, 1]]), rtol=0, atol=0)
 
 
 def test_the_angle_slope_bound_holds_at_every_angle_and_over_a_turn():

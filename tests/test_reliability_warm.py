@@ -3,6 +3,8 @@ when a warm start must not be used; the transform's inverse; the corridor's per-
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -139,7 +141,7 @@ def test_a_warm_start_from_a_wrong_root_falls_back_to_the_scan(fleet):
     for start in (np.full(cold.shape, 79.0), np.full(cold.shape, 1.0), cold * 0.5):
         got = component_critical_speeds(*args, start=start)[0]
         assert np.all(critical_gap(got, cold) <= 0.01)
-    got, warm, _ = component_critical_speeds(*args, start=cold)
+    got, warm, *_ = component_critical_speeds(*args, start=cold)
     assert warm[np.isfinite(cold) & (cold > 0)].all() and np.all(critical_gap(got, cold) <= 1e-6)
 
 
@@ -153,7 +155,7 @@ def test_the_gust_spread_is_warm_started_per_angle_offset_and_a_wrong_start_is_s
     cold = gust_component_critical_speeds(*args)[0]
     assert cold.shape == shape + (len(GUST_ANGLE_OFFSETS_SD), 4)
     np.testing.assert_array_equal(gust_combine(cold), gust_critical_wind_speed(*args))
-    got, warm, _ = gust_component_critical_speeds(*args, start=cold)
+    got, warm, *_ = gust_component_critical_speeds(*args, start=cold)
     assert warm[np.isfinite(cold) & (cold > 0)].all() and np.all(critical_gap(got, cold) <= 1e-6)
     for start in (np.full(cold.shape, 79.0), np.full(cold.shape, 1.0), cold[..., ::-1, :]):
         got = gust_component_critical_speeds(*args, start=start)[0]
@@ -174,7 +176,7 @@ def test_carried_margin_bounds_spare_grid_points_and_still_find_the_scans_root(f
     first = gust_component_critical_speeds(fleet.batch, angles(70.0, 150.0), 7.5, speeds, *road)
     turn = np.full(shape + (len(GUST_ANGLE_OFFSETS_SD),), 3.0)
     args = (fleet.batch, angles(73.0, 147.0), 7.5, speeds, *road)
-    cold, _, scanned = gust_component_critical_speeds(*args)
+    cold, _, scanned, _ = gust_component_critical_speeds(*args)
     calls = []
     kernel = critical.component_margins_flat
 
@@ -185,7 +187,7 @@ def test_carried_margin_bounds_spare_grid_points_and_still_find_the_scans_root(f
     monkeypatch.setattr(critical, "component_margins_flat", counted)
     plain = gust_component_critical_speeds(*args, start=first[0])
     n_plain, calls[:] = sum(calls), []
-    got, warm, floor = gust_component_critical_speeds(*args, start=first[0], floor=first[2], turn_deg=turn)
+    got, warm, floor, _ = gust_component_critical_speeds(*args, start=first[0], floor=first[2], turn_deg=turn)
     n_floor = sum(calls)
     assert np.all(critical_gap(got, cold) <= 1e-6) and np.all(critical_gap(plain[0], cold) <= 1e-6)
     np.testing.assert_array_equal(warm, plain[1])
@@ -205,6 +207,42 @@ def test_a_turn_of_one_offset_angle_past_the_jump_scans_that_offset_only(fleet):
     centre = GUST_ANGLE_OFFSETS_SD.index(0.0)
     assert per_offset[0] == per_offset[-1] == 0 and per_offset[centre] > 0, per_offset
     assert np.all(critical_gap(res.critical_wind_speed_mps, solve(fleet, wider).critical_wind_speed_mps) <= 0.01)
+
+
+def test_a_start_moved_along_the_roots_angle_slope_spares_most_second_newton_steps(fleet, monkeypatch):
+    """After a 0.3-degree turn (a 1 Hz tick's), the memory's roots moved along their dU/d angle
+    (`CriticalMemory.turn_slope`, the last Newton step's slopes) end their first Newton step within
+    NEWTON_STOP_MPS for most rows: under a third of the Newton evaluations of the plain start (the last roots)
+    beyond the first step, the same roots (the scan's within 1e-6 m/s), every one warm as from the plain start."""
+    shape = (len(storms.CLASSES), 2, storms.SPEEDS_KMH.size)
+    road = (2.0, np.broadcast_to(storms.SPEEDS_KMH[None, None, :], shape), np.full(shape, 0.5), np.full(shape, 0.02))
+
+    def at(a, b, memory=None):
+        angles = np.broadcast_to(np.array([a, b])[None, :, None], shape)
+        return W.solve_critical(fleet.batch, angles, *road, cap_mps=80.0, eta_limit=1.0, memory=memory)
+
+    _, first = at(70.0, 150.0)
+    _, memory = at(70.5, 149.5, first)  # warm: the memory now has slopes at every warm root
+    assert np.isfinite(memory.turn_slope[memory.warm]).mean() > 0.9
+    cold = at(70.8, 149.2)[0]
+    newton = []
+    kernel = critical.component_margins_flat
+
+    def counted(tables, row, x, **kw):
+        if kw.get("gradient") == "speed":
+            newton.append(row.size)
+        return kernel(tables, row, x, **kw)
+
+    monkeypatch.setattr(critical, "component_margins_flat", counted)
+    runs = {}
+    for name, mem in (("moved", memory), ("plain", replace(memory, turn_slope=np.full_like(memory.turn_slope,
+                                                                                           np.nan)))):
+        newton.clear()
+        roots, new = at(70.8, 149.2, mem)
+        runs[name] = (roots, new.warm, sum(newton[1:]))
+        assert np.all(critical_gap(roots, cold) <= 1e-6), name
+    np.testing.assert_array_equal(runs["moved"][1], runs["plain"][1])
+    assert runs["moved"][2] < runs["plain"][2] / 3, (runs["moved"][2], runs["plain"][2])
 
 
 def test_form_from_zero_starts_is_the_cold_form_and_from_its_design_points_converges_sooner(fleet):
@@ -327,7 +365,7 @@ def test_a_stations_memory_keeps_under_600_kb_and_its_bounds_below_the_margins(f
     shape = (len(storms.CLASSES), 2, storms.SPEEDS_KMH.size)
     args = (fleet.batch, np.broadcast_to(np.array([70.0, 150.0])[None, :, None], shape), np.full(shape, 7.5),
             np.broadcast_to(storms.SPEEDS_KMH[None, None, :], shape), np.full(shape, 0.5), np.full(shape, 0.02))
-    _, _, scanned = gust_component_critical_speeds(*args)
+    _, _, scanned, _ = gust_component_critical_speeds(*args)
     _, memory = W.solve_critical(*args, cap_mps=80.0, eta_limit=1.0, memory=None)
     both = np.isfinite(scanned)
     assert both.sum() > 0.9 * scanned.size and np.array_equal(both, np.isfinite(memory.floor))

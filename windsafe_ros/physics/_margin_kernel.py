@@ -197,7 +197,8 @@ def component_margins_flat(tables: ComponentTables, row: np.ndarray, x: np.ndarr
     row (n,) = class index * 4 + index into COMPONENTS; x (n, 5) = U (m/s, >= 0 for the gradient), relative
     angle (deg), mu, R (km/h), e. Returns g (n,), or (g, dg/dx (n, 5)) with the chain rule through V, psi and the
     cubic yaw cells worked by hand (module docstring, `component_tables`): one pass, no finite differences;
-    ``gradient="speed"``: (g, dg/dU (n,)) alone, the slope of `critical`'s Newton steps (the same values).
+    ``gradient="speed"``: (g, dg/dU (n,), dg/d angle (n,), per deg) alone, the slopes of `critical`'s Newton
+    steps and of its warm start's turn (the same values as the full gradient's).
     ``clip_speeds``: U and R below 0 count as 0 (a sampled normal variable), with zero slope there; an angle
     needs no folding (the margins are even and 360-periodic in it). ``trig``: `angle_trig` of x, if known.
     """
@@ -216,14 +217,15 @@ def component_margins_flat(tables: ComponentTables, row: np.ndarray, x: np.ndarr
     g_vx = kq2 * vx - gp * vy
     g_vy = kq2 * vy + gp * vx
     dg_du = g_vx * cb + g_vy * np.abs(sb)  # dVx/dU = cos b, dVy/dU = |sin b| (U >= 0)
+    dg_db = (w.u * _DEG_A) * (g_vy * (cb * np.sign(sb)) - g_vx * sb)  # dVy/db = U cos b sign(sin b)
     if gradient == "speed":
         if clip_speeds:
             dg_du *= x[:, 0] > ZERO
-        return w.g, dg_du
+        return w.g, dg_du, dg_db
     e = x[:, 4]
     grad = np.empty((5, x.shape[0]))
     grad[0] = dg_du
-    grad[1] = (w.u * _DEG_A) * (g_vy * (cb * np.sign(sb)) - g_vx * sb)  # dVy/db = U cos b sign(sin b)
+    grad[1] = dg_db
     grad[2] = w_mu * w.nn
     grad[3] = g_vx * _KMH_A
     grad[4] = (w.ct * w.ct * w.ct) * (m * (n_e - n_c * e) - ey * y_c)

@@ -69,9 +69,11 @@ def critical_wind_speed(batch: VehicleBatch, relative_angle_deg, vehicle_speed_k
 def component_critical_speeds(batch: VehicleBatch, relative_angle_deg, vehicle_speed_kmh, friction, camber, *,
                               cap_mps: float = 80.0, eta_limit: float = 1.0, start: np.ndarray | None = None,
                               floor: np.ndarray | None = None, turn_deg=None
-                              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(critical U per component, shape broadcast(inputs) + (4,) in COMPONENTS order; True where it was solved
-    warm; lower bounds of the margins at the scan grid, that shape + (SCAN_POINTS,), NaN = unknown), one row each
+    warm; lower bounds of the margins at the scan grid, that shape + (SCAN_POINTS,), NaN = unknown; dU/d angle
+    at each warm root, m/s per deg, from the slopes of its last Newton step (-(dg/d angle) / (dg/dU)), NaN
+    where scanned: the next tick's start moves along it, `warm.solve_critical`), one row each
     in `component_margins_flat`. ``start``: the same shape, each row's last root (NaN = none): rows with a root in
     (0, cap) start Newton there, rows at 0 keep 0 if the margin is still <= 0 in still air, all others (and every
     warm row that fails, module docstring) take the scan. ``floor``: the last call's bounds, valid at angles
@@ -79,7 +81,7 @@ def component_critical_speeds(batch: VehicleBatch, relative_angle_deg, vehicle_s
     `_margin_kernel.angle_slope_bound`, they spare the bracket check the grid points they prove safe."""
     shape, row, x = component_points(batch, (0.0, relative_angle_deg, friction, vehicle_speed_kmh, camber))
     tables = component_tables(batch, eta_limit)
-    out, warm = np.full(row.size, np.nan), np.zeros(row.size, bool)
+    out, warm, turn_slope = np.full(row.size, np.nan), np.zeros(row.size, bool), np.full(row.size, np.nan)
     grid = np.linspace(0.0, cap_mps, SCAN_POINTS)
     known = None
     if start is not None:
@@ -94,10 +96,10 @@ def component_critical_speeds(batch: VehicleBatch, relative_angle_deg, vehicle_s
                 last = (floor.reshape(-1, SCAN_POINTS), turn) if every else \
                     (floor.reshape(-1, SCAN_POINTS)[inner], turn[inner])
             if every:
-                root, ok, known = _newton_roots(tables, row, x, r0, grid, last)
+                root, ok, known, slope = _newton_roots(tables, row, x, r0, grid, last)
             else:
-                root, ok, known[inner] = _newton_roots(tables, row[inner], x[inner], r0[inner], grid, last)
-            out[inner[ok]], warm[inner[ok]] = root[ok], True
+                root, ok, known[inner], slope = _newton_roots(tables, row[inner], x[inner], r0[inner], grid, last)
+            out[inner[ok]], warm[inner[ok]], turn_slope[inner[ok]] = root[ok], True, slope[ok]
         zero = np.flatnonzero(r0 == 0.0)
         if zero.size:
             known[zero, 0] = component_margins_flat(tables, row[zero], x[zero])  # x[:, 0] is U = 0
@@ -110,19 +112,20 @@ def component_critical_speeds(batch: VehicleBatch, relative_angle_deg, vehicle_s
         out[cold], known[cold] = _scan_roots(tables, row[cold], x[cold], grid)
     n_comp = len(COMPONENTS)
     return (out.reshape(shape + (n_comp,)), warm.reshape(shape + (n_comp,)),
-            known.reshape(shape + (n_comp, SCAN_POINTS)))
+            known.reshape(shape + (n_comp, SCAN_POINTS)), turn_slope.reshape(shape + (n_comp,)))
 
 
 def _newton_roots(tables, row: np.ndarray, x: np.ndarray, r0: np.ndarray, grid: np.ndarray, last=None):
-    """(root, ok, known) per row from Newton steps in U from r0 on the analytic slope, safeguarded (module
-    docstring); ok only where the steps converged (NEWTON_STOP_MPS) inside (0, cap) and the root passes the bracket
-    check. ``last``: (floor (n, SCAN_POINTS), turn (n,)), lower bounds of the margins at the scan grid valid at an
-    angle ``turn`` deg from this one (NaN = none): a grid point below the root whose bound, carried over the turn
+    """(root, ok, known, dU/d angle) per row from Newton steps in U from r0 on the analytic slope, safeguarded
+    (module docstring); ok only where the steps converged (NEWTON_STOP_MPS) inside (0, cap) and the root passes
+    the bracket check; dU/d angle (per deg) from the slopes at the last step's start. ``last``: (floor (n,
+    SCAN_POINTS), turn (n,)), lower bounds of the margins at the scan grid valid at an angle ``turn`` deg from
+    this one (NaN = none): a grid point below the root whose bound, carried over the turn
     (`angle_slope_bound`), exceeds FLOOR_SLACK is safe without an evaluation. known (n, SCAN_POINTS): the bounds
     at this angle (evaluated below the root where not proven, carried elsewhere; NaN without ``last``)."""
     n, cap_mps = row.size, grid[-1]
     u, done, left = r0.copy(), np.zeros(n, bool), np.arange(n)  # left: the rows still stepping
-    u_at, g_at = np.zeros(n), np.zeros(n)  # the last step's start and the margin there
+    u_at, g_at, du_db = np.zeros(n), np.zeros(n), np.full(n, np.nan)  # the last step's start, the margin there
     cb, sb = angle_trig(x)  # each row's angle stays while U steps
     for _ in range(NEWTON_ITERATIONS):
         if left.size == n:  # every row still stepping: the arrays themselves, not gathered copies
@@ -131,14 +134,14 @@ def _newton_roots(tables, row: np.ndarray, x: np.ndarray, r0: np.ndarray, grid: 
         else:
             pts, rows, trig = x[left], row[left], (cb[left], sb[left])
             pts[:, 0] = u[left]
-        g, slope = component_margins_flat(tables, rows, pts, gradient="speed", trig=trig)
+        g, slope, turn = component_margins_flat(tables, rows, pts, gradient="speed", trig=trig)
         with np.errstate(divide="ignore", invalid="ignore"):
             u_new = pts[:, 0] - g / slope
         ok = (slope < 0.0) & (u_new > 0.0) & (u_new < cap_mps)  # NaN fails every comparison: the row is dropped
         conv = ok & (np.abs(u_new - pts[:, 0]) <= NEWTON_STOP_MPS)
         u[left[ok]] = u_new[ok]
         done[left[conv]] = True
-        u_at[left[conv]], g_at[left[conv]] = pts[conv, 0], g[conv]
+        u_at[left[conv]], g_at[left[conv]], du_db[left[conv]] = pts[conv, 0], g[conv], -turn[conv] / slope[conv]
         left = left[ok & ~conv]
         if not left.size:
             break
@@ -164,7 +167,7 @@ def _newton_roots(tables, row: np.ndarray, x: np.ndarray, r0: np.ndarray, grid: 
     known[owner, gi] = g[n:]
     unsafe_below = np.bincount(owner[~(g[n:] > 0.0)], minlength=n) > 0
     ok = done & np.where(up, g[:n] <= 0.0, g[:n] > 0.0) & ~unsafe_below
-    return u, ok, known
+    return u, ok, known, du_db
 
 
 def _scan_roots(tables, row: np.ndarray, x: np.ndarray, grid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -232,10 +235,11 @@ def gust_component_critical_speeds(batch: VehicleBatch, relative_angle_deg, rela
                                    vehicle_speed_kmh, friction, camber, *, cap_mps: float = 80.0,
                                    eta_limit: float = 1.0, start: np.ndarray | None = None,
                                    floor: np.ndarray | None = None, turn_deg=None
-                                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """`component_critical_speeds` at every angle of `gust_angles`: (roots, warm, margin bounds), shape
-    broadcast(inputs) + (n_offset, 4) (+ (SCAN_POINTS,)); ``start`` the same shape (the last tick's roots, NaN =
-    none), ``floor`` and ``turn_deg`` (broadcast(inputs) + (n_offset,)) as there, one call over all angles."""
+                                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """`component_critical_speeds` at every angle of `gust_angles`: (roots, warm, margin bounds, dU/d angle),
+    shape broadcast(inputs) + (n_offset, 4) (+ (SCAN_POINTS,) for the bounds); ``start`` the same shape (the last
+    tick's roots, NaN = none), ``floor`` and ``turn_deg`` (broadcast(inputs) + (n_offset,)) as there, one call
+    over all angles."""
     return component_critical_speeds(batch, gust_angles(relative_angle_deg, relative_angle_sd_deg),
                                      _column(vehicle_speed_kmh), _column(friction), _column(camber),
                                      cap_mps=cap_mps, eta_limit=eta_limit, start=start, floor=floor,

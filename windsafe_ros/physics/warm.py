@@ -124,20 +124,24 @@ def rounded_down(a: np.ndarray, dtype=FLOOR_DTYPE) -> np.ndarray:
 class CriticalMemory:
     """The last tick's critical wind speeds per gust angle offset and component (grid + (n_offset, 4)), the
     relative wind angles they were solved at (grid + (n_offset,), `critical.gust_angles`), which were solved
-    warm, and lower bounds of the margins at the scan grid at those angles (grid + (n_offset, 4, SCAN_POINTS),
-    FLOOR_DTYPE rounded down, NaN = unknown: `critical.component_critical_speeds`' ``floor``)."""
+    warm, lower bounds of the margins at the scan grid at those angles (grid + (n_offset, 4, SCAN_POINTS),
+    FLOOR_DTYPE rounded down, NaN = unknown: `critical.component_critical_speeds`' ``floor``), and each root's
+    dU/d angle (grid + (n_offset, 4), m/s per deg, float32: a start's, NaN where scanned): the next start is the
+    root moved along it over the wind's turn."""
 
     relative_angle_deg: np.ndarray
     roots: np.ndarray
     warm: np.ndarray
     floor: np.ndarray
+    turn_slope: np.ndarray
 
     @classmethod
     def blank(cls, shape: tuple[int, ...], n_comp: int = 4) -> CriticalMemory:
         """No memory for a grid of ``shape``: every root is scanned cold."""
         angles = shape + (len(GUST_ANGLE_OFFSETS_SD),)
-        return cls(np.full(angles, np.nan), np.full(angles + (n_comp,), np.nan), np.zeros(angles + (n_comp,), bool),
-                   np.full(angles + (n_comp, SCAN_POINTS), np.nan, FLOOR_DTYPE))
+        roots = angles + (n_comp,)
+        return cls(np.full(angles, np.nan), np.full(roots, np.nan), np.zeros(roots, bool),
+                   np.full(roots + (SCAN_POINTS,), np.nan, FLOOR_DTYPE), np.full(roots, np.nan, np.float32))
 
 
 @dataclass(frozen=True)
@@ -255,7 +259,9 @@ def solve_critical(batch, relative_angle_deg: np.ndarray, relative_angle_sd_deg,
                    memory: CriticalMemory | None) -> tuple[np.ndarray, CriticalMemory]:
     """The gust check's critical wind speeds per angle offset and component
     (`critical.gust_component_critical_speeds`, inputs of the grid's shape), each started from the memory's root
-    where its relative wind angle moved by at most JUMP_ANGLE_DEG; and the new memory. The memory must be of the
+    where its relative wind angle moved by at most JUMP_ANGLE_DEG, moved along its dU/d angle over the turn
+    (first order: the first Newton step then ends within NEWTON_STOP_MPS for most, a second step spared; a
+    start outside (0, cap) or without a slope is the root itself); and the new memory. The memory must be of the
     same configuration (`WarmStart.under`: speeds, friction, camber, caps): where every angle is also the same as
     the last tick's, bit for bit, the inputs are, and its roots are this tick's without a solve. The memory's
     margin bounds are carried over each offset's turn (the bracket check's grid points they prove safe are not
@@ -266,10 +272,14 @@ def solve_critical(batch, relative_angle_deg: np.ndarray, relative_angle_sd_deg,
         return memory.roots, replace(memory, relative_angle_deg=angle, warm=np.ones(memory.roots.shape, bool))
     start = turn = floor = None
     if memory is not None and memory.relative_angle_deg.shape == angle.shape:
-        turn = np.abs(np.remainder(angle - memory.relative_angle_deg + 180.0, 360.0) - 180.0)
-        start = np.where((turn <= JUMP_ANGLE_DEG)[..., None], memory.roots, np.nan)
+        signed = np.remainder(angle - memory.relative_angle_deg + 180.0, 360.0) - 180.0
+        turn = np.abs(signed)
+        r0 = memory.roots
+        moved = r0 + memory.turn_slope * signed[..., None]
+        inner = (r0 > 0.0) & (r0 < cap_mps) & (moved > 0.0) & (moved < cap_mps)  # NaN slope: False
+        start = np.where((turn <= JUMP_ANGLE_DEG)[..., None], np.where(inner, moved, r0), np.nan)
         floor = memory.floor
-    roots, warm, floor = gust_component_critical_speeds(
+    roots, warm, floor, turn_slope = gust_component_critical_speeds(
         batch, relative_angle_deg, relative_angle_sd_deg, vehicle_speed_kmh, friction, camber, cap_mps=cap_mps,
         eta_limit=eta_limit, start=start, floor=floor, turn_deg=turn)
-    return roots, CriticalMemory(angle, roots, warm, rounded_down(floor))
+    return roots, CriticalMemory(angle, roots, warm, rounded_down(floor), turn_slope.astype(np.float32))
