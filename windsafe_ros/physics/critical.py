@@ -150,20 +150,24 @@ def _newton_roots(tables, row: np.ndarray, x: np.ndarray, r0: np.ndarray, grid: 
     # proven safe is evaluated
     up = g_at > 0.0
     other = np.where(up, u + WARM_BRACKET_MPS, u - WARM_BRACKET_MPS)
-    below = grid < np.where(done, np.where(up, u_at, other), -np.inf)[:, None]  # (n, SCAN_POINTS)
+    lower_end = np.where(done, np.where(up, u_at, other), -np.inf)
+    # the grid points below a lower end are a prefix of each row: the mask and its indices over the columns of the
+    # longest prefix only (the same points, in the same order)
+    span = int(np.searchsorted(grid, np.max(lower_end, initial=-np.inf)))
+    below = grid[:span] < lower_end[:, None]  # (n, span)
     if last is None:
-        known = np.full(below.shape, np.nan)
+        known = np.full((n, grid.size), np.nan)
     else:  # every grid point's bound carried over the turn (those above the root too: still bounds)
         c0, c1 = angle_slope_bound(tables, row, x)
         known = (c0 * last[1])[:, None] * grid  # (n, SCAN_POINTS), in place: the same bounds, fewer temporaries
         known += (c1 * last[1])[:, None] * (grid * grid)
         np.subtract(last[0], known, out=known)
     with np.errstate(invalid="ignore"):
-        owner, gi = np.nonzero(below & ~(known > FLOOR_SLACK))
-    at = np.concatenate([np.arange(n), owner])
-    pts = x[at]
+        owner, gi = np.nonzero(below & ~(known[:, :span] > FLOOR_SLACK))
+    pts = np.concatenate([x, x[owner]])  # every row at its other end, then the grid points to evaluate
     pts[:, 0] = np.concatenate([other, grid[gi]])
-    g = component_margins_flat(tables, row[at], pts, trig=(cb[at], sb[at]))
+    g = component_margins_flat(tables, np.concatenate([row, row[owner]]), pts,
+                               trig=(np.concatenate([cb, cb[owner]]), np.concatenate([sb, sb[owner]])))
     known[owner, gi] = g[n:]
     unsafe_below = np.bincount(owner[~(g[n:] > 0.0)], minlength=n) > 0
     ok = done & np.where(up, g[:n] <= 0.0, g[:n] > 0.0) & ~unsafe_below
