@@ -1,6 +1,7 @@
 """A live tick: the recorded storms replayed tick by tick through the risk computation, warm vs cold starts.
 
 Run: taskset -c 1 .venv/bin/python benchmarks/bench_live_tick.py [--passes 3] [--reference TREE] [--no-record]
+     [--stages: where a winter_storm tick's CPU goes, warm vs cold, by stage; nothing else]
      (TREE: a checkout of an earlier solver, e.g. `git worktree add /tmp/ref dcc4a96`)
 Every tick of the winter_storm bag (1 Hz) and of the Sand Point archive's windiest day (hourly) is assessed for 8
 classes x 2 directions x 12 speeds x 3 modes with critical wind speeds (`assess.assess`): cold, warm (the last
@@ -155,13 +156,104 @@ def replay(name: str, ticks: list[dict], fleet, ref, passes: int, times: dict, f
         figures[k] = max(figures.get(k, 0.0), v)
 
 
+def stages(fleet, ticks: list[dict], passes: int) -> None:
+    """Where a tick's CPU goes, warm against cold (``--stages``): perf_counter wrappers around the assessment's
+    stages (inclusive; the FORM call split into its set-up, up to its first round, and its rounds), ms per tick
+    over the winter_storm ticks, alternated; the shares of the warm tick in docs/warm_start.md come from here."""
+    import importlib
+    from collections import defaultdict
+
+    from windsafe_ros.physics import critical as C
+    from windsafe_ros.physics import reliability as R
+    from windsafe_ros.physics import warm as W
+
+    F = importlib.import_module("windsafe_ros.physics.reliability.form")
+    spent: dict = defaultdict(float)
+    mode, rounds = ["cold"], []
+
+    def timed(module, name, label):
+        inner = getattr(module, name)
+
+        def wrapper(*a, **kw):
+            t0 = time.perf_counter()
+            try:
+                return inner(*a, **kw)
+            finally:
+                spent[(mode[0], label)] += time.perf_counter() - t0
+        setattr(module, name, wrapper)
+
+    inner_try = F._try
+
+    def marked_try(s, *a):
+        rounds.append((time.perf_counter(), s.pid.size))
+        return inner_try(s, *a)
+
+    inner_form = R.form
+
+    def split_form(*a, **kw):
+        rounds.clear()
+        t0 = time.perf_counter()
+        out = inner_form(*a, **kw)
+        marks = [t for t, _ in rounds] + [time.perf_counter()]
+        spent[(mode[0], "FORM set-up (before round 1)")] += marks[0] - t0
+        for k, (t, cols) in enumerate(rounds):
+            label = f"FORM round {k + 1}" if k < 3 else "FORM rounds 4+"
+            spent[(mode[0], label)] += marks[k + 1] - t
+            spent[(mode[0], label + " columns")] += cols
+        return out
+
+    F._try, R.form = marked_try, split_form
+    timed(A, "second_order", "second-order correction")
+    timed(W, "redo_cold", "cold redo of warm problems (its FORM call included above)")
+    timed(W, "form_start", "warm start points (form_start)")
+    timed(W, "remember", "FORM memory (remember)")
+    timed(R, "union_of_two", "rotation unions")
+    timed(R, "series_system", "series system")
+    timed(W, "solve_critical", "critical speeds")
+    timed(C, "_newton_roots", "  of which Newton steps and bracket check")
+    timed(C, "_scan_roots", "  of which scans")
+    timed(A, "accident_index", "accident_index (FORM, correction, unions, system)")
+    total: dict = defaultdict(float)
+    for p in range(passes):
+        memory = WarmStart()
+        for i, kw in enumerate(ticks):
+            kw = dict(kw)
+            angles = kw.pop("relative_angle_deg")
+            for run in ("cold", "warm") if (i + p) % 2 == 0 else ("warm", "cold"):
+                mode[0] = run
+                t0 = time.perf_counter()
+                if run == "cold":
+                    A.assess(fleet, angles, storms.SPEEDS_KMH, **kw)
+                else:
+                    memory = A.assess(fleet, angles, storms.SPEEDS_KMH, warm=memory, **kw).warm
+                total[run] += time.perf_counter() - t0
+    n = passes * len(ticks)
+    print(f"winter_storm, {len(ticks)} ticks x {passes} passes, ms per tick (perf_counter, inclusive): whole tick "
+          f"cold {1e3 * total['cold'] / n:.2f}, warm {1e3 * total['warm'] / n:.2f}")
+    print(f"  {'stage':58s} {'cold':>7s} {'warm':>7s}")
+    order = ["accident_index", "FORM set-up", "FORM round", "cold redo", "warm start", "FORM memory",
+             "second-order", "rotation", "series", "critical", "  of which"]
+    labels = dict.fromkeys(label for _, label in spent)
+    for label in sorted(labels, key=lambda x: ([x.startswith(o) for o in order].index(True), x)):
+        c, w = spent[("cold", label)] / n, spent[("warm", label)] / n
+        if label.endswith("columns"):
+            print(f"  {'  problem-rounds per tick, ' + label[5:-8]:58s} {c:7.0f} {w:7.0f}")
+        else:
+            print(f"  {label:58s} {1e3 * c:7.3f} {1e3 * w:7.3f}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--passes", type=int, default=3, help="replays of each storm (timing; accuracy: the first)")
     ap.add_argument("--reference", metavar="TREE", help="a checkout of an earlier solver to time cold ticks of")
     ap.add_argument("--no-record", action="store_true", help="do not write a record")
+    ap.add_argument("--stages", action="store_true", help="print where a winter_storm tick's CPU goes, warm vs "
+                    "cold, by stage (no record)")
     args = ap.parse_args()
     fleet = A.prepare_fleet(storms.CLASSES)
+    if args.stages:
+        stages(fleet, storms.winter_storm(), args.passes)
+        return
     with tempfile.TemporaryDirectory() as workdir:
         ref = None
         if args.reference:
