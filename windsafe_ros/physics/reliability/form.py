@@ -246,7 +246,9 @@ def form(
 
     s = Active()
     s.pid = np.arange(n)
-    s.u = np.zeros((n_var, n)) if start is None else np.array(np.asarray(start, dtype=float).T)
+    # problems last in memory too (np.array of the transpose would keep it problem-major: every operation of a
+    # round would stride across it)
+    s.u = np.zeros((n_var, n)) if start is None else np.ascontiguousarray(np.asarray(start, dtype=float).T)
     warm = np.flatnonzero(np.any(s.u != 0.0, axis=0))
     if warm.size:  # the mean point of the warm problems too, for the sign of beta
         g_all, gr_all = ev(np.concatenate([s.u, np.zeros((n_var, warm.size))], axis=1),

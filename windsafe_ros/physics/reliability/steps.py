@@ -81,10 +81,13 @@ def plan(s: Active, mask: np.ndarray | None, radius: float, first: bool = False)
 
 def plan_columns(s: Active, cols: np.ndarray, radius: float) -> np.ndarray:
     """`plan` (not first) of the columns ``cols`` alone, written into ``s``: the same per-column arithmetic without
-    the work on the others (the warm starts' first curvature step beside cold problems)."""
+    the work on the others (the warm starts' first curvature step beside cold problems). The columns are taken
+    with np.take, problems still last in memory: an index on the last axis (``s.hess[:, :, cols]``) lays the
+    copy out problem-major, and every operation of the step then strides across it (the 5x5 solve of ~700
+    columns 3x slower)."""
     sub = Active()
-    sub.u, sub.g, sub.grad, sub.pid = s.u[:, cols], s.g[cols], s.grad[:, cols], s.pid[cols]
-    sub.hess = s.hess[:, :, cols]
+    sub.u, sub.g, sub.grad, sub.pid = np.take(s.u, cols, axis=1), s.g[cols], np.take(s.grad, cols, axis=1), s.pid[cols]
+    sub.hess = np.take(s.hess, cols, axis=2)
     flat = plan(sub, None, radius)
     s.d[:, cols], s.c[cols], s.merit0[cols], s.slope[cols] = sub.d, sub.c, sub.merit0, sub.slope
     s.step[cols], s.tries[cols] = sub.step, sub.tries
