@@ -331,9 +331,9 @@ def test_the_memory_keeps_the_kernels_curvature_at_every_usable_design_point(fle
     _, hessian = A._limit_states(fleet, storms.SPEEDS_KMH.size * 2 * 4, 1.0, n)
     at = np.flatnonzero(use)
     _, grad_x, hess_x = hessian(f.x_star.reshape(n, 5)[at], at)
-    got_grad, got_hess = f.curvature(n)
-    np.testing.assert_allclose(got_grad[at], grad_x.T, rtol=2.0 ** -23, atol=1e-30)
-    np.testing.assert_allclose(got_hess[at], hess_x.transpose(2, 0, 1), rtol=2.0 ** -23, atol=1e-30)
+    got_grad, got_hess = f.curvature(n)  # problems last
+    np.testing.assert_allclose(got_grad[:, at], grad_x, rtol=2.0 ** -23, atol=1e-30)
+    np.testing.assert_allclose(got_hess[:, :, at], hess_x, rtol=2.0 ** -23, atol=1e-30)
 
 
 def steps_up(a: np.ndarray, k: int) -> np.ndarray:

@@ -193,7 +193,7 @@ def accident_index(
             m, s = mean[idx], sd[idx]
             x, dxdu = reliability.to_physical(u.T, m, s, LOWER, jacobian=True)
             grad_x, hess_x = (np.full((n_var, idx.size), np.nan), np.full((n_var, n_var, idx.size), np.nan)) \
-                if last is None else (last[0][idx].T, last[1][idx].transpose(1, 2, 0))
+                if last is None else (np.take(last[0], idx, axis=1), np.take(last[1], idx, axis=2))  # problems last
             miss = np.flatnonzero(~np.isfinite(hess_x).all(axis=(0, 1)) | ~np.isfinite(grad_x).all(axis=0))
             if miss.size:
                 _, grad_x[:, miss], hess_x[:, :, miss] = hessian(x[miss], idx[miss])

@@ -80,15 +80,15 @@ class FormMemory:
         return cls(nan, nan, nan, no, no, no, *pack_curvature(nan, np.full(shape + (n_var, n_var), np.nan)))
 
     def curvature(self, n: int, n_var: int = 5) -> tuple[np.ndarray, np.ndarray] | None:
-        """(grad_x (n, n_var), hess_x (n, n_var, n_var)) in float64, the Hessian symmetric again; None unless the
-        memory holds ``n`` problems."""
+        """(grad_x (n_var, n), hess_x (n_var, n_var, n)) in float64, problems last (as the solver holds them), the
+        Hessian symmetric again; None unless the memory holds ``n`` problems."""
         if self.grad_x.size != n * n_var:
             return None
-        packed = self.hess_x.reshape(n, -1)
-        hess = np.empty((n, n_var, n_var))
-        hess[:, _UPPER[0], _UPPER[1]] = packed
-        hess[:, _UPPER[1], _UPPER[0]] = packed
-        return self.grad_x.reshape(n, n_var).astype(float), hess
+        packed = self.hess_x.reshape(n, -1).T
+        hess = np.empty((n_var, n_var, n))
+        hess[_UPPER[0], _UPPER[1]] = packed
+        hess[_UPPER[1], _UPPER[0]] = packed
+        return np.ascontiguousarray(self.grad_x.reshape(n, n_var).T, dtype=float), hess
 
 
 def pack_curvature(grad_x: np.ndarray, hess_x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
