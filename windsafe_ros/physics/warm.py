@@ -9,8 +9,8 @@ critical speeds, one root per angle offset); a problem starts cold
 when it has no usable memory (none yet, capped, not converged), when its inputs jumped (a mean moved by more
 than JUMP_SD of its sd, an sd changed by more than SD_RATIO, the relative wind angle by more than JUMP_ANGLE_DEG),
 and the whole station starts cold on any change of configuration, surface or parameters (`WarmStart.under`). A
-warm FORM problem starts with the curvature at its start point (to float32) and stops to WARM_TOLERANCES, on the
-converged design point (a cold one stops up to ~1e-4 in beta to one side of it); one that does not converge, ends
+warm FORM problem starts with the curvature at its start point (to float32) and stops to the cold rule
+(WARM_TOLERANCES: within ~2e-6 in beta of the converged design point); one that does not converge, ends
 capped, or lies next to a switch of the second-order correction is solved again cold (`redo_cold`, from
 `assess.accident_index`); a warm root that fails its checks is scanned cold (`critical`).
 Arrays keep the assessment's grid layout (class, grid..., component[, variable]), so a station's memory slices
@@ -39,11 +39,13 @@ JUMP_SD = 1.0
 SD_RATIO = 1.5
 #: a critical wind speed is scanned cold when the relative wind angle moved by more than this since the last tick
 JUMP_ANGLE_DEG = 15.0
-#: a warm FORM problem stops to this rule (the cold one to `assess.FORM_TOLERANCES`): it starts next to its design
-#: point, so a tighter stop costs a step or two and leaves it on the converged point, not ~1e-4 to one side; one
-#: still iterating after 2 steps (its curvature model off: a long step backtracked to a crawl, the SR1 update
-#: skipped for the tiny step) takes its curvature from gradient differences from then on, as a cold one after 6
-WARM_TOLERANCES = {"tol": 1e-7, "tol_direction": 1e-5, "tol_beta": 1e-7, "max_iter": 8, "slow_iterations": 2}
+#: what a warm FORM problem's rule changes of the cold one (`assess.FORM_TOLERANCES`, whose |g|/|grad g| and
+#: direction tolerances it keeps: that rule stops within ~2e-6 in beta of the converged point, and a tighter one
+#: cost the warm tick a round, ~6 % of it, for no result beyond 1e-5): |u| standing still to 1e-7 (a crease), at
+#: most 8 steps (then it is solved again cold), and one still iterating after 2 steps (its curvature model off: a
+#: long step backtracked to a crawl, the SR1 update skipped for the tiny step) takes its curvature from gradient
+#: differences from then on, as a cold one after 6
+WARM_TOLERANCES = {"tol_beta": 1e-7, "max_iter": 8, "slow_iterations": 2}
 
 
 #: the memory's curvature is kept in float32, the Hessian's upper triangle only (`FormMemory.curvature`): it plans
@@ -78,15 +80,15 @@ class FormMemory:
         return cls(nan, nan, nan, no, no, no, *pack_curvature(nan, np.full(shape + (n_var, n_var), np.nan)))
 
     def curvature(self, n: int, n_var: int = 5) -> tuple[np.ndarray, np.ndarray] | None:
-        """(grad_x (n, n_var), hess_x (n, n_var, n_var)) in float64, the Hessian symmetric again; None unless the
-        memory holds ``n`` problems."""
+        """(grad_x (n_var, n), hess_x (n_var, n_var, n)) in float64, problems last (as the solver holds them), the
+        Hessian symmetric again; None unless the memory holds ``n`` problems."""
         if self.grad_x.size != n * n_var:
             return None
-        packed = self.hess_x.reshape(n, -1)
-        hess = np.empty((n, n_var, n_var))
-        hess[:, _UPPER[0], _UPPER[1]] = packed
-        hess[:, _UPPER[1], _UPPER[0]] = packed
-        return self.grad_x.reshape(n, n_var).astype(float), hess
+        packed = self.hess_x.reshape(n, -1).T
+        hess = np.empty((n_var, n_var, n))
+        hess[_UPPER[0], _UPPER[1]] = packed
+        hess[_UPPER[1], _UPPER[0]] = packed
+        return np.ascontiguousarray(self.grad_x.reshape(n, n_var).T, dtype=float), hess
 
 
 def pack_curvature(grad_x: np.ndarray, hess_x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -122,20 +124,24 @@ def rounded_down(a: np.ndarray, dtype=FLOOR_DTYPE) -> np.ndarray:
 class CriticalMemory:
     """The last tick's critical wind speeds per gust angle offset and component (grid + (n_offset, 4)), the
     relative wind angles they were solved at (grid + (n_offset,), `critical.gust_angles`), which were solved
-    warm, and lower bounds of the margins at the scan grid at those angles (grid + (n_offset, 4, SCAN_POINTS),
-    FLOOR_DTYPE rounded down, NaN = unknown: `critical.component_critical_speeds`' ``floor``)."""
+    warm, lower bounds of the margins at the scan grid at those angles (grid + (n_offset, 4, SCAN_POINTS),
+    FLOOR_DTYPE rounded down, NaN = unknown: `critical.component_critical_speeds`' ``floor``), and each root's
+    dU/d angle (grid + (n_offset, 4), m/s per deg, float32: a start's, NaN where scanned): the next start is the
+    root moved along it over the wind's turn."""
 
     relative_angle_deg: np.ndarray
     roots: np.ndarray
     warm: np.ndarray
     floor: np.ndarray
+    turn_slope: np.ndarray
 
     @classmethod
     def blank(cls, shape: tuple[int, ...], n_comp: int = 4) -> CriticalMemory:
         """No memory for a grid of ``shape``: every root is scanned cold."""
         angles = shape + (len(GUST_ANGLE_OFFSETS_SD),)
-        return cls(np.full(angles, np.nan), np.full(angles + (n_comp,), np.nan), np.zeros(angles + (n_comp,), bool),
-                   np.full(angles + (n_comp, SCAN_POINTS), np.nan, FLOOR_DTYPE))
+        roots = angles + (n_comp,)
+        return cls(np.full(angles, np.nan), np.full(roots, np.nan), np.zeros(roots, bool),
+                   np.full(roots + (SCAN_POINTS,), np.nan, FLOOR_DTYPE), np.full(roots, np.nan, np.float32))
 
 
 @dataclass(frozen=True)
@@ -214,8 +220,8 @@ def solve_form(limit_state, u_hessian, mean: np.ndarray, sd: np.ndarray, lower: 
                memory: FormMemory | None, **options) -> tuple[reliability.FormResult, np.ndarray]:
     """(`reliability.form` result, (n,) True where started warm): one call, the problems without a usable start
     cold, the others from the memory's start points with the curvature there (to float32) (``u_hessian``, (u, idx) ->
-    u-space Hessians) and to WARM_TOLERANCES (a warm problem stops on the converged design point, not ~1e-4 to
-    one side). The caller solves again cold what must not stay warm (`redo_cold`: not converged, capped, or
+    u-space Hessians) and to the cold rule with WARM_TOLERANCES' changes (stillness, steps, difference Hessian).
+    The caller solves again cold what must not stay warm (`redo_cold`: not converged, capped, or
     where the second-order correction switches, `assess.second_order`)."""
     start = form_start(memory, mean, sd, lower)
     warm = np.zeros(mean.shape[0], bool) if start is None else last_axis(np.logical_or, start != 0.0)
@@ -253,7 +259,9 @@ def solve_critical(batch, relative_angle_deg: np.ndarray, relative_angle_sd_deg,
                    memory: CriticalMemory | None) -> tuple[np.ndarray, CriticalMemory]:
     """The gust check's critical wind speeds per angle offset and component
     (`critical.gust_component_critical_speeds`, inputs of the grid's shape), each started from the memory's root
-    where its relative wind angle moved by at most JUMP_ANGLE_DEG; and the new memory. The memory must be of the
+    where its relative wind angle moved by at most JUMP_ANGLE_DEG, moved along its dU/d angle over the turn
+    (first order: the first Newton step then ends within NEWTON_STOP_MPS for most, a second step spared; a
+    start outside (0, cap) or without a slope is the root itself); and the new memory. The memory must be of the
     same configuration (`WarmStart.under`: speeds, friction, camber, caps): where every angle is also the same as
     the last tick's, bit for bit, the inputs are, and its roots are this tick's without a solve. The memory's
     margin bounds are carried over each offset's turn (the bracket check's grid points they prove safe are not
@@ -264,10 +272,14 @@ def solve_critical(batch, relative_angle_deg: np.ndarray, relative_angle_sd_deg,
         return memory.roots, replace(memory, relative_angle_deg=angle, warm=np.ones(memory.roots.shape, bool))
     start = turn = floor = None
     if memory is not None and memory.relative_angle_deg.shape == angle.shape:
-        turn = np.abs(np.remainder(angle - memory.relative_angle_deg + 180.0, 360.0) - 180.0)
-        start = np.where((turn <= JUMP_ANGLE_DEG)[..., None], memory.roots, np.nan)
+        signed = np.remainder(angle - memory.relative_angle_deg + 180.0, 360.0) - 180.0
+        turn = np.abs(signed)
+        r0 = memory.roots
+        moved = r0 + memory.turn_slope * signed[..., None]
+        inner = (r0 > 0.0) & (r0 < cap_mps) & (moved > 0.0) & (moved < cap_mps)  # NaN slope: False
+        start = np.where((turn <= JUMP_ANGLE_DEG)[..., None], np.where(inner, moved, r0), np.nan)
         floor = memory.floor
-    roots, warm, floor = gust_component_critical_speeds(
+    roots, warm, floor, turn_slope = gust_component_critical_speeds(
         batch, relative_angle_deg, relative_angle_sd_deg, vehicle_speed_kmh, friction, camber, cap_mps=cap_mps,
         eta_limit=eta_limit, start=start, floor=floor, turn_deg=turn)
-    return roots, CriticalMemory(angle, roots, warm, rounded_down(floor))
+    return roots, CriticalMemory(angle, roots, warm, rounded_down(floor), turn_slope.astype(np.float32))
