@@ -112,3 +112,18 @@ def test_the_shipped_demo_corridor_loads():
     assert c.deployment == "shared_risk" and len(c.sites) == 3
     assert all(s.instrument_source.startswith("sim://") for s in c.sites)
     assert {s.sections["risk"]["exposure"] for s in c.sites} == {"flat", "bridge_windward", "embankment"}
+
+
+def test_a_station_view_of_the_parameters_follows_live_values_and_new_ones():
+    """StationParams.as_dict: the station's own value over the node's, a live set seen at once, a parameter
+    declared later included, and no other station's values."""
+    from windsafe_ros.corridor.common import StationParams
+    from windsafe_ros.nodes.params import Params
+
+    p = Params({"tick_s": 0.1, "a.friction": 0.5, "b.friction": 0.7, "a.camber": 0.02, "camber": 0.0})
+    a = StationParams(p, "a")
+    assert a.as_dict() == {"tick_s": 0.1, "camber": 0.02, "friction": 0.5, "station_id": "a"}
+    p.__dict__["a.friction"] = 0.3  # a live parameter set
+    assert a.as_dict()["friction"] == 0.3 and a.friction == 0.3
+    p.__dict__["a.exposure"] = "flat"  # declared after the first call
+    assert a.as_dict()["exposure"] == "flat" and StationParams(p, "b").as_dict()["friction"] == 0.7

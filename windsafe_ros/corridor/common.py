@@ -27,6 +27,8 @@ class StationParams:
 
     def __init__(self, params: Params, station: str) -> None:
         self._params, self._station = params, station
+        self._names: tuple[tuple[str, str], ...] = ()  # (name, parameter) pairs of as_dict, for _n_declared
+        self._n_declared = -1
 
     def __getattr__(self, name: str) -> Any:
         if name == "station_id":
@@ -40,9 +42,16 @@ class StationParams:
         raise AttributeError(f"no parameter {own!r} or {name!r}")
 
     def as_dict(self) -> dict[str, Any]:
-        prefix = f"{self._station}."
-        own = {k[len(prefix):]: v for k, v in self._params.__dict__.items() if k.startswith(prefix)}
-        return {**{k: v for k, v in self._params.__dict__.items() if "." not in k}, **own, "station_id": self._station}
+        """This station's parameter values by name (its own over the node's). The names are found once per set of
+        declared parameters, not on every call: the node holds every station's, and the risk node asks per
+        observation (a scan of all of them made the work per observation grow with the number of stations)."""
+        values = self._params.__dict__
+        if len(values) != self._n_declared:
+            prefix = f"{self._station}."
+            self._names = (*((k, k) for k in values if "." not in k),
+                           *((k[len(prefix):], k) for k in values if k.startswith(prefix)))
+            self._n_declared = len(values)
+        return {**{name: values[key] for name, key in self._names}, "station_id": self._station}
 
 
 class CorridorNode(WindsafeNode):
