@@ -22,21 +22,17 @@ import numpy as np
 import record
 
 PUBLISHER = textwrap.dedent("""
-    import math, sys, time
+    import sys, time
     import rclpy
     from rclpy.duration import Duration
-    from rclpy.serialization import serialize_message
     from windsafe_msgs.msg import RiskAssessment
     from windsafe_ros.nodes.qos import RISK_QOS
     n, rate = int(sys.argv[1]), float(sys.argv[2])
     rclpy.init(); node = rclpy.create_node("bench_risk_pub", namespace="/bench")
     pub = node.create_publisher(RiskAssessment, "risk", RISK_QOS)
-    sys.path.insert(0, sys.argv[3])  # the hand-built assessment is a test fixture (tests/synthetic.py)
-    from tests.synthetic import assessment_msg, make_candidates
-    msg = assessment_msg(make_candidates(
-        [2.1, 5.0, 3.0], [28.0, math.inf, 35.0], classes=("high_sided_lorry_laden", "car"),
-        speeds_kmh=(20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0)), station_id="bench")
-    data = serialize_message(msg)
+    sys.path.insert(0, sys.argv[3])  # benchmarks/: the integrity-check benchmark's message
+    from bench_bag_verify import risk_bytes
+    data = risk_bytes()
     print(f"size {len(data)}", flush=True)
     while pub.get_subscription_count() < 1:
         time.sleep(0.01)
@@ -60,8 +56,8 @@ def run(n: int, rate: float, env: dict[str, str], tmp: Path) -> dict:
     bag = tmp / f"bench_rec_{int(rate)}"
     rec = subprocess.Popen([sys.executable, "-m", "windsafe_ros", "record", "-o", str(bag), "--namespace", "/bench",
                             "--topics", "risk"], env=env, stderr=subprocess.PIPE, text=True)
-    root = str(Path(__file__).resolve().parents[1])
-    pub = subprocess.run([sys.executable, "-c", PUBLISHER, str(n), str(rate), root], env=env, capture_output=True,
+    here = str(Path(__file__).resolve().parent)
+    pub = subprocess.run([sys.executable, "-c", PUBLISHER, str(n), str(rate), here], env=env, capture_output=True,
                          text=True, timeout=600)
     rec.send_signal(signal.SIGINT)
     rec.wait(timeout=60)
