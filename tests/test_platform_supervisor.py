@@ -6,7 +6,9 @@ from __future__ import annotations
 import os
 import signal
 import socket
+import subprocess
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 import yaml
@@ -190,3 +192,50 @@ def test_restart_is_immediate_after_a_stable_run_and_backs_off_in_a_crash_loop(m
     seen_dead = [1000.0] + [t + step for t in spawned[:-1]]    # each death is seen at the poll after it
     delays = [t - d for t, d in zip(spawned, seen_dead, strict=True)]
     assert delays == [step, 1.0, 2.0, 4.0, 8.0]  # after a stable run at the next poll, then 1, 2, 4 ... s
+
+
+def test_a_node_writes_every_threads_stack_on_the_dump_signal_and_runs_on(launch, ros):
+    from windsafe_ros.nodes.runner import DUMP_SIGNAL
+
+    station = launch("station", namespace="/ws_dump", params={"source": "sim://?seed=6"})
+    wind = ros.subscribe("/ws_dump/wind", WindObservation, WIND_QOS)
+    wind.wait_for(lambda m: len(m) > 0, timeout=60, what="the station's first observation")
+    station.signal(DUMP_SIGNAL)
+    wait_until(lambda: "most recent call first" in station.stderr_text(), 20, "the threads' stacks on stderr")
+    assert "station" in station.stderr_text() and station.alive()  # the stacks name the node's code; it runs on
+    seen = len(wind.snapshot())
+    wind.wait_for(lambda m: len(m) > seen, timeout=30, what="an observation after the dump")
+
+
+class _Stuck:
+    """A node process that ignores SIGTERM: every wait times out until it is killed."""
+
+    def __init__(self) -> None:
+        self.sent: list[int] = []
+
+    def poll(self) -> int | None:
+        return -9 if signal.SIGKILL in self.sent else None
+
+    def send_signal(self, sig: int) -> None:
+        self.sent.append(sig)
+
+    def kill(self) -> None:
+        self.sent.append(signal.SIGKILL)
+
+    def wait(self, timeout: float | None = None) -> int:
+        if self.poll() is None:
+            raise subprocess.TimeoutExpired("node", timeout)
+        return -9
+
+
+def test_stop_asks_a_node_that_hangs_for_its_stacks_before_the_kill(capsys):
+    from windsafe_ros.cli import supervisor
+    from windsafe_ros.nodes.runner import DUMP_SIGNAL
+
+    graph = object.__new__(supervisor.Graph)  # no processes started, no run directory: stop() alone
+    stuck = _Stuck()
+    graph.procs, graph._dir = {"station": stuck}, SimpleNamespace(close=lambda: None)
+    graph.stop(timeout=0.05)
+    assert stuck.sent == [signal.SIGTERM, DUMP_SIGNAL, signal.SIGKILL]
+    err = capsys.readouterr().err
+    assert "node 'station' did not stop within 0.05 s of SIGTERM; killed" in err and DUMP_SIGNAL.name in err

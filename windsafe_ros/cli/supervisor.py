@@ -113,9 +113,14 @@ class Graph:
                   file=sys.stderr, flush=True)
         return None
 
+    #: how long a node that did not stop gets to write its threads' stacks (DUMP_SIGNAL) before the SIGKILL, s
+    DUMP_WAIT_S = 0.5
+
     def stop(self, timeout: float = 10.0) -> None:
         """SIGTERM every node (rclpy shuts down cleanly on it; a node still starting just ends), then SIGKILL
-        what is left after `timeout` s."""
+        what is left after `timeout` s, each after DUMP_SIGNAL: its stderr then shows where it hung."""
+        from windsafe_ros.nodes.runner import DUMP_SIGNAL
+
         for proc in self.procs.values():
             if proc.poll() is None:
                 proc.send_signal(signal.SIGTERM)
@@ -124,10 +129,16 @@ class Graph:
             try:
                 proc.wait(timeout=max(0.1, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
-                print(f"windsafe run: node '{name}' did not stop within {timeout:g} s of SIGTERM; killed",
-                      file=sys.stderr, flush=True)
+                proc.send_signal(DUMP_SIGNAL)
+                try:
+                    proc.wait(timeout=self.DUMP_WAIT_S)  # a node still starting ends on it
+                    end = "ended"
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+                    proc.wait()
+                    end = "killed"
+                print(f"windsafe run: node '{name}' did not stop within {timeout:g} s of SIGTERM; {end} (its "
+                      f"threads' stacks on {DUMP_SIGNAL.name} above)", file=sys.stderr, flush=True)
         self._dir.close()
 
 

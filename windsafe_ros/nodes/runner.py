@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import ctypes
 import errno
+import faulthandler
 import gc
 import importlib
 import os
@@ -105,6 +106,9 @@ SUPERVISOR_ENV = "WINDSAFE_SUPERVISOR_PID"
 RUNTIME_FAULT = 1  # exit status of a fault a restart may mend (`windsafe run` restarts the node)
 CONFIG_ERROR = 2  # exit status of a configuration error (`windsafe run` stops the graph)
 _PR_SET_PDEATHSIG = 1
+#: on this signal a node writes every thread's stack to stderr and runs on: `windsafe run` sends it to a node that
+#: has not stopped within its time after SIGTERM, before the SIGKILL, so that the log says where the node hung
+DUMP_SIGNAL = signal.SIGUSR1
 MAX_DOMAIN_ID = 232  # RTPS port 7400 + 250 * domain + offsets must stay below 65536
 
 
@@ -156,6 +160,7 @@ def one_line(exc: BaseException) -> str:
 def run_node(name: str, argv: list[str], prog: str = "") -> int:
     """Run node `name` in the foreground with standard ROS 2 arguments until Ctrl-C or SIGTERM."""
     die_with_supervisor()
+    faulthandler.register(DUMP_SIGNAL, all_threads=True)
     prog = prog or f"windsafe node {name}"
     try:
         if argv and argv[0] in ("-h", "--help"):
