@@ -51,19 +51,18 @@ def publishers_matched(ros, launch_proc, pubs, timeout=30.0):
         wait_until(lambda pub=pub: subscribed(pub), timeout, f"recorder subscribed to {pub.topic_name}")
 
 
-def acked(*pubs) -> None:
-    """Wait until the recorder has acknowledged everything these publishers sent. A burst beyond a publisher's
-    KEEP_LAST depth (WIND_QOS 50, RISK_QOS 20) drops its oldest unacknowledged message from the writer when the
-    recorder falls behind under load (ci33: 199 of 200 recorded), which is the test's publisher, not the recorder."""
-    for pub in pubs:
-        assert pub.wait_for_all_acked(Duration(seconds=20))
+def deep(qos: QoSProfile) -> QoSProfile:
+    """`qos` with a history that holds the whole burst: past a publisher's KEEP_LAST depth (WIND_QOS 50, RISK_QOS 20)
+    its writer drops the oldest unacknowledged message when the recorder falls behind under load (ci33: 199 of 200
+    recorded), a loss in the test's publisher, not in the recorder."""
+    return QoSProfile(depth=1000, reliability=qos.reliability, durability=qos.durability)
 
 
 def test_record_sigint_closes_a_bag_every_reader_decodes(launch, ros, tmp_path):
     out = tmp_path / "bag"
     rec = start_recorder(launch, out)
-    p_wind = ros.publisher("/r1/wind", WindObservation, WIND_QOS)
-    p_risk = ros.publisher("/r1/risk", RiskAssessment, RISK_QOS)
+    p_wind = ros.publisher("/r1/wind", WindObservation, deep(WIND_QOS))
+    p_risk = ros.publisher("/r1/risk", RiskAssessment, deep(RISK_QOS))
     p_adv = ros.publisher("/r1/advisory", SpeedAdvisory, ADVISORY_QOS)
     publishers_matched(ros, rec, [p_wind, p_risk, p_adv])
     for i in range(200):
@@ -72,9 +71,8 @@ def test_record_sigint_closes_a_bag_every_reader_decodes(launch, ros, tmp_path):
         if i % 50 == 0:
             p_adv.publish(SpeedAdvisory(station_id="r1", advice=[VehicleAdvice(vehicle_class="car",
                                                                                max_speed_kmh=float(i))]))
-        if i % 10 == 9:
-            acked(p_wind, p_risk)
-    acked(p_wind, p_risk, p_adv)
+    for pub in (p_wind, p_risk, p_adv):
+        assert pub.wait_for_all_acked(Duration(seconds=20))
     rec.signal(signal.SIGINT)
     assert rec.wait_exit(30) == 0, rec.stderr_text()
     meta = yaml.safe_load((out / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
@@ -110,12 +108,11 @@ def readable_count(out: Path) -> int:
 def test_sigkilled_recorder_is_readable_after_reindex(launch, ros, tmp_path):
     out = tmp_path / "bag"
     rec = start_recorder(launch, out, "--topics", "wind", "--flush-interval", "0.3")
-    p_wind = ros.publisher("/r1/wind", WindObservation, WIND_QOS)
+    p_wind = ros.publisher("/r1/wind", WindObservation, deep(WIND_QOS))
     publishers_matched(ros, rec, [p_wind])
     for i in range(100):
         p_wind.publish(wind(i))
-        if i % 10 == 9:
-            acked(p_wind)
+    assert p_wind.wait_for_all_acked(Duration(seconds=20))
     wait_until(lambda: readable_count(out) >= 100, 20, "the first 100 messages flushed to disk", period=0.1)
     for i in range(100, 130):
         p_wind.publish(wind(i))
